@@ -1,0 +1,197 @@
+//! The hydro-pneumatic strut (MODEL.md section 2): polytropic gas spring, turbulent-orifice
+//! damping and the jounce/rebound stops. Forces are compressive-positive, `x` is compression.
+
+use serde::{Deserialize, Serialize};
+
+/// Constants of one strut, derived once from the parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Strut {
+    /// `A1*P0`: the gas force at `x = 0`.
+    pub f0: f64,
+    /// `kappa/H0 = A1/(A2*H0)`: the gas volume ratio falls by this per metre of compression.
+    pub kappa_h: f64,
+    /// Polytropic exponent.
+    pub r: f64,
+    /// Orifice coefficient in use (0 when the ISD damper replaces the orifice).
+    pub cp: f64,
+    /// Smallest gas volume ratio the gas law may be evaluated at.
+    pub ratio_min: f64,
+    pub x_jounce: f64,
+    pub x_rebound: f64,
+    pub k_stop: f64,
+    pub c_stop: f64,
+}
+
+/// The gas law was asked for a volume ratio below the safety margin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearSingular {
+    pub ratio: f64,
+}
+
+impl Strut {
+    /// Gas volume ratio `1 - kappa*x/H0` (1 at the charge state, 0 at the singularity).
+    #[inline(always)]
+    pub fn volume_ratio(&self, x: f64) -> f64 {
+        1.0 - self.kappa_h * x
+    }
+
+    /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law.
+    ///
+    /// `w^(-r)` as `exp(-r*ln w)`: the same value as `powf` to ~1e-15 and much cheaper.
+    #[inline(always)]
+    pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
+        let w = self.volume_ratio(x);
+        // Negated test so that NaN also fails.
+        if !(w >= self.ratio_min) {
+            return Err(NearSingular { ratio: w });
+        }
+        Ok(self.f0 * (-self.r * w.ln()).exp())
+    }
+
+    /// `dF_gas/dx = A1*P0*kappa*r/H0 * w^(-r-1)`.
+    pub fn gas_stiffness(&self, x: f64) -> f64 {
+        let w = self.volume_ratio(x);
+        self.f0 * self.kappa_h * self.r * w.powf(-self.r - 1.0)
+    }
+
+    /// The compression at which the gas spring alone carries `load`: the inverse of `gas_force`.
+    pub fn gas_compression_for(&self, load: f64) -> f64 {
+        (1.0 - (self.f0 / load).powf(1.0 / self.r)) / self.kappa_h
+    }
+
+    /// `Cp*v*|v|^0.75`, with `|v|^0.75 = sqrt(|v|)*sqrt(sqrt(|v|))` (exact, and cheap).
+    #[inline(always)]
+    pub fn orifice_force(&self, v: f64) -> f64 {
+        let s = v.abs().sqrt();
+        self.cp * v * (s * s.sqrt())
+    }
+
+    /// Stop force: a spring-damper beyond each limit that can push the strut back but never pull.
+    #[inline(always)]
+    pub fn stop_force(&self, x: f64, v: f64) -> f64 {
+        if x > self.x_jounce {
+            (self.k_stop * (x - self.x_jounce) + self.c_stop * v).max(0.0)
+        } else if x < self.x_rebound {
+            -(self.k_stop * (self.x_rebound - x) - self.c_stop * v).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether a stop is engaged at this compression.
+    #[inline(always)]
+    pub fn stop_engaged(&self, x: f64) -> bool {
+        x > self.x_jounce || x < self.x_rebound
+    }
+}
+
+/// `Cp` of `n` identical parallel orifices by the paper's Eqs. 8-13 (turbulent flow, Blasius
+/// friction factor), as MODEL.md restates them:
+/// `Cp = 0.1582*rho*nu^0.25*A1^2.75 * [n*(D^1.25*A^1.75/L)^(1/1.75)]^(-1.75)`, `A = pi*D^2/4`.
+pub fn orifice_cp(rho: f64, nu: f64, a1: f64, n: u32, d: f64, l: f64) -> f64 {
+    let area = std::f64::consts::PI * d * d / 4.0;
+    let per_orifice = (d.powf(1.25) * area.powf(1.75) / l).powf(1.0 / 1.75);
+    0.1582 * rho * nu.powf(0.25) * a1.powf(2.75) * (n as f64 * per_orifice).powf(-1.75)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table1() -> Strut {
+        Strut {
+            f0: 5.8e-3 * 9.04e6,
+            kappa_h: (5.8e-3 / 13.2e-3) / 0.237,
+            r: 1.2,
+            cp: 5000.0,
+            ratio_min: 0.1,
+            x_jounce: 0.12,
+            x_rebound: -0.10,
+            k_stop: 5e6,
+            c_stop: 2e4,
+        }
+    }
+
+    #[test]
+    fn derived_constants_match_model_md() {
+        let s = table1();
+        assert!((s.f0 - 52_432.0).abs() < 1.0);
+        // k(0) = 116 650 N/m and the singularity at x* = H0/kappa = 0.5394 m.
+        assert!(
+            (s.gas_stiffness(0.0) - 116_650.0).abs() < 10.0,
+            "{}",
+            s.gas_stiffness(0.0)
+        );
+        assert!((1.0 / s.kappa_h - 0.5394).abs() < 1e-4);
+    }
+
+    #[test]
+    fn gas_force_is_the_power_law() {
+        let s = table1();
+        for x in [-0.2, -0.05, 0.0, 0.03, 0.1, 0.3] {
+            let exact = s.f0 * (1.0 - s.kappa_h * x).powf(-s.r);
+            let got = s.gas_force(x).unwrap();
+            assert!((got / exact - 1.0).abs() < 1e-14, "x = {x}");
+        }
+    }
+
+    #[test]
+    fn stiffness_is_the_derivative_of_force() {
+        let s = table1();
+        for x in [-0.08, 0.0, 0.05, 0.11] {
+            let h = 1e-6;
+            let fd = (s.gas_force(x + h).unwrap() - s.gas_force(x - h).unwrap()) / (2.0 * h);
+            assert!((fd / s.gas_stiffness(x) - 1.0).abs() < 1e-7, "x = {x}");
+        }
+    }
+
+    #[test]
+    fn compression_for_load_inverts_gas_force() {
+        let s = table1();
+        for load in [20_000.0, 52_432.0, 80_000.0] {
+            let x = s.gas_compression_for(load);
+            assert!((s.gas_force(x).unwrap() / load - 1.0).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn near_singularity_is_refused_not_evaluated() {
+        let s = table1();
+        let x_star = 1.0 / s.kappa_h;
+        assert!(s.gas_force(0.95 * x_star).is_err());
+        assert!(s.gas_force(x_star).is_err());
+        assert!(s.gas_force(2.0 * x_star).is_err());
+        assert!(s.gas_force(f64::NAN).is_err());
+        assert!(s.gas_force(0.85 * x_star).is_ok());
+    }
+
+    #[test]
+    fn orifice_force_is_odd_with_power_1_75() {
+        let s = table1();
+        for v in [0.0, 1e-6, 0.01, 0.3, 2.0] {
+            let exact = s.cp * v * v.abs().powf(0.75);
+            assert!((s.orifice_force(v) - exact).abs() <= 1e-12 * exact.abs().max(1e-300));
+            assert_eq!(s.orifice_force(-v), -s.orifice_force(v));
+        }
+    }
+
+    #[test]
+    fn stops_push_back_and_never_pull() {
+        let s = table1();
+        assert_eq!(s.stop_force(0.0, 1.0), 0.0);
+        assert!(s.stop_force(0.13, 0.0) > 0.0);
+        assert!(s.stop_force(-0.11, 0.0) < 0.0);
+        // Leaving a stop fast: the damper would pull, the stop does not.
+        assert_eq!(s.stop_force(0.121, -10.0), 0.0);
+        assert_eq!(s.stop_force(-0.101, 10.0), 0.0);
+    }
+
+    #[test]
+    fn orifice_geometry_reproduces_model_md_examples() {
+        // MODEL.md: 4 orifices of L = 10 mm give Cp ~ 5.7e4 (D 2.0 mm), 3.6e4 (2.2 mm), 8.3e3 (3.0 mm).
+        for (d, expect) in [(2.0e-3, 5.7e4), (2.2e-3, 3.6e4), (3.0e-3, 8.3e3)] {
+            let cp = orifice_cp(850.0, 2e-5, 5.8e-3, 4, d, 0.01);
+            assert!((cp / expect - 1.0).abs() < 0.03, "D = {d}: {cp}");
+        }
+    }
+}

@@ -1,0 +1,644 @@
+//! A running simulation of the half-car: the native Rust API, which the FMI adapter wraps.
+//!
+//! Internal steps lie on the grid `t_start + k*dt`. A target time between grid points splits
+//! that one step (the next call finishes it), and `t_start + t_settle` is a split point too, so
+//! the trajectory and the RMS do not depend on how a caller chops time.
+
+use crate::model::error::ModelError;
+use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
+use crate::model::road::{ExternalRoad, Road, RoadIntegrals, RoadSample, gd_of};
+use crate::model::types::{Inputs, Layout, Outputs, Params, RoadSource, Statics};
+use crate::solver::{BranchCoef, rk4_amplification, step};
+use serde::{Deserialize, Serialize};
+
+/// Something physical that happened inside a step, seen at an internal step boundary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// A jounce (`x > x_jounce`) or rebound stop of strut `corner` engaged at time `t`.
+    StopEngaged { corner: usize, t: f64, x: f64 },
+    /// Wheel `corner` lost contact with the road at time `t`.
+    LiftOff { corner: usize, t: f64 },
+}
+
+/// The six indices of MODEL.md section 7, in output order: body acc, pitch acc, SWS front/rear,
+/// DTL front/rear.
+pub type Indices = [f64; 6];
+
+/// Running mean square of the indices: their time integral over the internal steps.
+///
+/// Each index is `s(t) + c . zr(t)`: a part `s` that is a smooth function of the state, and
+/// its direct dependence `c` on the road (the tyre loads carry `-kt`). The trapezoid rule is
+/// unbiased for the smooth part, but the step ends sit on the road's knots, where the
+/// piecewise-linear road's variance is largest, so it would overstate the road's own
+/// contribution `c^2 int zr^2` (by ~0.3 % in the tyre loads at 5 ms). That term is replaced by
+/// its exact integral over the step.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunningRms {
+    sum_sq: [f64; 6],
+    time: f64,
+}
+
+/// One end of a step, as the RMS integral sees it.
+struct StepEnd<'a> {
+    y: &'a Indices,
+    zr: [f64; 2],
+    coupling: &'a [[f64; 2]; 6],
+}
+
+impl RunningRms {
+    #[inline]
+    fn add_step(&mut self, a: &StepEnd, b: &StepEnd, road: &RoadIntegrals, h: f64) {
+        // Trapezoid's view of int zr_v zr_w (ff, rr, fr) and the exact values.
+        let za = a.zr;
+        let zb = b.zr;
+        let trap = [
+            0.5 * h * (za[0] * za[0] + zb[0] * zb[0]),
+            0.5 * h * (za[1] * za[1] + zb[1] * zb[1]),
+            0.5 * h * (za[0] * za[1] + zb[0] * zb[1]),
+        ];
+        let same_contact = a.coupling == b.coupling;
+        for j in 0..6 {
+            let mut acc = 0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j]);
+            let [c0, c1] = a.coupling[j];
+            if same_contact && (c0 != 0.0 || c1 != 0.0) {
+                acc += c0 * c0 * (road.q[0] - trap[0])
+                    + c1 * c1 * (road.q[1] - trap[1])
+                    + 2.0 * c0 * c1 * (road.q[2] - trap[2]);
+            }
+            self.sum_sq[j] += acc;
+        }
+        self.time += h;
+    }
+
+    /// The RMS values (0 before anything has been accumulated).
+    pub fn rms(&self) -> Indices {
+        if self.time > 0.0 {
+            self.sum_sq.map(|s| (s / self.time).max(0.0).sqrt())
+        } else {
+            [0.0; 6]
+        }
+    }
+
+    /// Accumulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
+
+/// The right-hand side at the current state and road, kept from the end of the last step:
+/// the next step's first stage, the outputs and the events all need it.
+#[derive(Clone, Debug, PartialEq)]
+struct AtNow {
+    k1: State,
+    forces: Forces,
+    road: RoadSample,
+}
+
+/// Everything derived from the parameters; rebuilt, never trusted from a snapshot.
+#[derive(Clone, Debug, PartialEq)]
+struct Derived {
+    veh: Vehicle,
+    coef: [BranchCoef; 2],
+    statics: Statics,
+    /// Static `q` on a flat road: the reference of the heave and pitch outputs.
+    q_flat: [f64; 4],
+}
+
+impl Default for Derived {
+    fn default() -> Self {
+        let p = Params::default();
+        Derived {
+            veh: Vehicle::new(&p),
+            coef: [BranchCoef::INACTIVE; 2],
+            statics: Statics::default(),
+            q_flat: [0.0; 4],
+        }
+    }
+}
+
+/// A half-car simulation in progress.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Simulation {
+    params: Params,
+    road: Road,
+    t_start: f64,
+    t: f64,
+    /// Index of the last grid point at or before `t`.
+    k: u64,
+    y: State,
+    rms: RunningRms,
+    stop_engagements: i32,
+    tyre_liftoffs: i32,
+    engaged: [bool; 2],
+    lifted: [bool; 2],
+    #[serde(skip)]
+    derived: Derived,
+    #[serde(skip)]
+    now: Option<AtNow>,
+}
+
+impl Simulation {
+    /// A simulation at rest in its static equilibrium at `t_start`, on the road heights there
+    /// (the internal road's, or `inputs` for an external road).
+    pub fn new(params: Params, t_start: f64, inputs: &Inputs) -> Result<Simulation, ModelError> {
+        if !t_start.is_finite() {
+            return Err(ModelError::Inconsistent {
+                name: "startTime",
+                value: t_start,
+                reason: "must be finite".into(),
+            });
+        }
+        inputs.check_ranges()?;
+        let derived = derive(&params)?;
+        let external = ExternalRoad {
+            value: [inputs.zr_front, inputs.zr_rear],
+            slope: [0.0; 2],
+            t_anchor: t_start,
+        };
+        let mut road = Road::new(&params, t_start, external);
+        let zr = road.at(t_start).zr;
+        let q = derived
+            .veh
+            .static_equilibrium(zr)
+            .map_err(|reason| ModelError::Equilibrium { reason })?;
+        let mut y = [0.0; NY];
+        y[..4].copy_from_slice(&q);
+        Ok(Simulation {
+            params,
+            road,
+            t_start,
+            t: t_start,
+            k: 0,
+            y,
+            rms: RunningRms::default(),
+            stop_engagements: 0,
+            tyre_liftoffs: 0,
+            engaged: [false; 2],
+            lifted: [false; 2],
+            derived,
+            now: None,
+        })
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    pub fn statics(&self) -> &Statics {
+        &self.derived.statics
+    }
+
+    /// The state `[q, q', u]`.
+    pub fn state(&self) -> &State {
+        &self.y
+    }
+
+    pub fn rms(&self) -> &RunningRms {
+        &self.rms
+    }
+
+    /// New ISD parameters (the tunables `b1, b2, c1, c2`), effective from the current time on.
+    /// In S1 this refactors the mass matrix; in S2 the branch force is kept continuous except
+    /// that a change of `c` rescales it (`u = c*(x' - s)` with the inerter speed `s` continuous).
+    pub fn set_isd(&mut self, b: [f64; 2], c: [f64; 2]) -> Result<(), ModelError> {
+        let mut p = self.params.clone();
+        (p.b1, p.b2, p.c1, p.c2) = (b[0], b[1], c[0], c[1]);
+        p.check_ranges()?;
+        let mut veh = self.derived.veh.clone();
+        veh.set_isd(b, c);
+        check_stability(
+            &p,
+            &veh,
+            [
+                self.derived.statics.x1_static,
+                self.derived.statics.x2_static,
+            ],
+        )?;
+        if veh.layout == Layout::S2 {
+            for i in 0..2 {
+                let (c_old, c_new) = (self.derived.veh.damping[i], c[i]);
+                self.y[8 + i] = if veh.branch_active(i) && c_old > 0.0 {
+                    self.y[8 + i] * c_new / c_old
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.derived.coef = BranchCoef::for_vehicle(&veh, p.dt);
+        self.derived.veh = veh;
+        self.params = p;
+        self.now = None;
+        Ok(())
+    }
+
+    /// The external road from now on: `value` at the current time, ramped with `slope` [m/s].
+    pub fn set_road_input(&mut self, value: [f64; 2], slope: [f64; 2]) -> Result<(), ModelError> {
+        for (i, (v, s)) in value.iter().zip(&slope).enumerate() {
+            let name = if i == 0 { "zr_front" } else { "zr_rear" };
+            if !v.is_finite() || !s.is_finite() {
+                let value = if v.is_finite() { *s } else { *v };
+                return Err(ModelError::Inconsistent {
+                    name,
+                    value,
+                    reason: "must be finite".into(),
+                });
+            }
+        }
+        if let Road::External(r) = &mut self.road {
+            *r = ExternalRoad {
+                value,
+                slope,
+                t_anchor: self.t,
+            };
+            self.now = None;
+        }
+        Ok(())
+    }
+
+    /// Integrates up to `t_end`, reporting events. On error the state stays at the last
+    /// successful internal step (`self.time()` tells which).
+    pub fn advance(
+        &mut self,
+        t_end: f64,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), ModelError> {
+        match self.params.layout {
+            Layout::S0 => self.advance_layout::<S0>(t_end, on_event),
+            Layout::S1 => self.advance_layout::<S1>(t_end, on_event),
+            Layout::S2 => self.advance_layout::<S2>(t_end, on_event),
+        }
+    }
+
+    fn advance_layout<const L: u8>(
+        &mut self,
+        t_end: f64,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), ModelError> {
+        let dt = self.params.dt;
+        let t_settle = self.t_start + self.params.t_settle;
+        let eps = 1e-12 * (1.0 + t_end.abs());
+        while t_end - self.t > eps {
+            let grid_next = self.t_start + (self.k + 1) as f64 * dt;
+            let mut t_next = if grid_next <= t_end + eps {
+                grid_next
+            } else {
+                t_end
+            };
+            if self.t < t_settle - eps && t_next > t_settle + eps {
+                t_next = t_settle;
+            }
+            let h = t_next - self.t;
+            let now = match self.now.take() {
+                Some(now) => now,
+                None => self.eval_now::<L>()?,
+            };
+            self.watch(&now.forces, on_event);
+            let road = self.road.step(self.t, t_next, &now.road);
+            let veh = &self.derived.veh;
+            let partial;
+            let coef = if (h - dt).abs() <= eps {
+                &self.derived.coef
+            } else {
+                partial = BranchCoef::for_vehicle(veh, h);
+                &partial
+            };
+            let y = step::<L>(veh, coef, &self.y, &now.k1, h, &road.stages)
+                .map_err(|f| self.fault(f, t_next))?;
+            if !y.iter().all(|v| v.is_finite()) {
+                return Err(ModelError::NonFinite {
+                    what: "the state",
+                    t: t_next,
+                });
+            }
+            let mut k1 = [0.0; NY];
+            let forces = veh
+                .eval::<L>(&y, &road.end, &mut k1)
+                .map_err(|f| self.fault(f, t_next))?;
+            if self.t >= t_settle - eps {
+                let statics = &self.derived.statics;
+                let (y0, y1) = (indices(&now.forces, statics), indices(&forces, statics));
+                let (c0, c1) = (self.coupling(&now.forces), self.coupling(&forces));
+                self.rms.add_step(
+                    &StepEnd {
+                        y: &y0,
+                        zr: now.road.zr,
+                        coupling: &c0,
+                    },
+                    &StepEnd {
+                        y: &y1,
+                        zr: road.end.zr,
+                        coupling: &c1,
+                    },
+                    &road.integrals,
+                    h,
+                );
+            }
+            self.y = y;
+            self.t = t_next;
+            if t_next == grid_next {
+                self.k += 1;
+            }
+            self.now = Some(AtNow {
+                k1,
+                forces,
+                road: road.end,
+            });
+        }
+        Ok(())
+    }
+
+    /// The right-hand side at the current state and road.
+    fn eval_now<const L: u8>(&mut self) -> Result<AtNow, ModelError> {
+        let road = self.road.at(self.t);
+        let mut k1 = [0.0; NY];
+        let forces = self
+            .derived
+            .veh
+            .eval::<L>(&self.y, &road, &mut k1)
+            .map_err(|f| self.fault(f, self.t))?;
+        Ok(AtNow { k1, forces, road })
+    }
+
+    fn coupling(&self, f: &Forces) -> [[f64; 2]; 6] {
+        let veh = &self.derived.veh;
+        veh.road_coupling([
+            !veh.one_sided || f.tyre[0] > 0.0,
+            !veh.one_sided || f.tyre[1] > 0.0,
+        ])
+    }
+
+    fn fault(&self, f: Fault, t: f64) -> ModelError {
+        ModelError::GasSingular {
+            corner: f.corner,
+            t,
+            x: f.x,
+            ratio: f.ratio,
+            min: self.params.gas_volume_min,
+        }
+    }
+
+    /// Counts stop engagements and lift-offs at a step boundary.
+    fn watch(&mut self, f: &Forces, on_event: &mut dyn FnMut(Event)) {
+        let veh = &self.derived.veh;
+        for i in 0..2 {
+            let engaged = veh.strut[i].stop_engaged(f.x[i]);
+            if engaged && !self.engaged[i] {
+                self.stop_engagements = self.stop_engagements.saturating_add(1);
+                on_event(Event::StopEngaged {
+                    corner: i,
+                    t: self.t,
+                    x: f.x[i],
+                });
+            }
+            self.engaged[i] = engaged;
+            let lifted = veh.one_sided && f.tyre[i] <= 0.0;
+            if lifted && !self.lifted[i] {
+                self.tyre_liftoffs = self.tyre_liftoffs.saturating_add(1);
+                on_event(Event::LiftOff {
+                    corner: i,
+                    t: self.t,
+                });
+            }
+            self.lifted[i] = lifted;
+        }
+    }
+
+    /// The road under both wheels now.
+    pub fn road_now(&mut self) -> RoadSample {
+        self.road.at(self.t)
+    }
+
+    /// The outputs at the current time.
+    pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
+        let now = match self.now.take() {
+            Some(now) => now,
+            None => match self.params.layout {
+                Layout::S0 => self.eval_now::<S0>()?,
+                Layout::S1 => self.eval_now::<S1>()?,
+                Layout::S2 => self.eval_now::<S2>()?,
+            },
+        };
+        let (f, road) = (now.forces, now.road);
+        self.now = Some(now);
+        let idx = indices(&f, &self.derived.statics);
+        let rms = self.rms.rms();
+        let q0 = &self.derived.q_flat;
+        let out = Outputs {
+            body_acc: idx[0],
+            pitch_acc: idx[1],
+            sws_front: idx[2],
+            sws_rear: idx[3],
+            dtl_front: idx[4],
+            dtl_rear: idx[5],
+            rms_body_acc: rms[0],
+            rms_pitch_acc: rms[1],
+            rms_sws_front: rms[2],
+            rms_sws_rear: rms[3],
+            rms_dtl_front: rms[4],
+            rms_dtl_rear: rms[5],
+            body_heave: self.y[0] - q0[0],
+            body_pitch: self.y[1] - q0[1],
+            axle_heave_front: self.y[2] - q0[2],
+            axle_heave_rear: self.y[3] - q0[3],
+            strut_force_front: f.strut[0],
+            strut_force_rear: f.strut[1],
+            isd_force_front: f.isd[0],
+            isd_force_rear: f.isd[1],
+            tyre_force_front: f.tyre[0],
+            tyre_force_rear: f.tyre[1],
+            road_front: road.zr[0],
+            road_rear: road.zr[1],
+            stop_engagements: self.stop_engagements,
+            tyre_liftoffs: self.tyre_liftoffs,
+        };
+        let reals = [
+            out.body_acc,
+            out.pitch_acc,
+            out.strut_force_front,
+            out.strut_force_rear,
+            out.tyre_force_front,
+            out.tyre_force_rear,
+        ];
+        if !reals.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "an output",
+                t: self.t,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Re-derives everything a snapshot does not carry, and checks that untrusted restored
+    /// data is coherent (a corrupted snapshot must be refused, not simulated).
+    pub fn rebuild(&mut self) -> Result<(), ModelError> {
+        let bad = |what: &str| ModelError::Inconsistent {
+            name: "FMU state",
+            value: f64::NAN,
+            reason: format!("{what} is inconsistent"),
+        };
+        let derived = derive(&self.params)?;
+        let road_ok = match (&self.road, self.params.road_source) {
+            (Road::Internal(r), RoadSource::Internal) => r.is_consistent(),
+            (Road::External(r), RoadSource::External) => {
+                r.value.iter().chain(&r.slope).all(|v| v.is_finite()) && r.t_anchor.is_finite()
+            }
+            _ => false,
+        };
+        if !road_ok {
+            return Err(bad("the road"));
+        }
+        if !(self.t.is_finite() && self.t_start.is_finite() && self.t >= self.t_start) {
+            return Err(bad("the time"));
+        }
+        if !self.y.iter().all(|v| v.is_finite()) {
+            return Err(bad("the state"));
+        }
+        let grid = self.t_start + self.k as f64 * self.params.dt;
+        if grid > self.t + 1e-9 * (1.0 + self.t.abs())
+            || self.t - grid > self.params.dt * (1.0 + 1e-9)
+        {
+            return Err(bad("the step grid"));
+        }
+        if !(self.rms.time >= 0.0 && self.rms.sum_sq.iter().all(|s| s.is_finite() && *s >= 0.0)) {
+            return Err(bad("the RMS accumulator"));
+        }
+        self.derived = derived;
+        Ok(())
+    }
+}
+
+/// The six indices from the forces at one instant.
+#[inline(always)]
+fn indices(f: &Forces, s: &Statics) -> Indices {
+    [
+        f.qdd[0],
+        f.qdd[1],
+        f.x[0] - s.x1_static,
+        f.x[1] - s.x2_static,
+        s.Ft1_static - f.tyre[0],
+        s.Ft2_static - f.tyre[1],
+    ]
+}
+
+/// Validates the parameters together and derives the vehicle, the static equilibrium on a flat
+/// road and the step's branch coefficients.
+fn derive(p: &Params) -> Result<Derived, ModelError> {
+    p.check_ranges()?;
+    let inconsistent = |name, value, reason: String| ModelError::Inconsistent {
+        name,
+        value,
+        reason,
+    };
+    if p.x_rebound >= p.x_jounce {
+        return Err(inconsistent(
+            "x_rebound",
+            p.x_rebound,
+            format!(
+                "the rebound stop must lie below the jounce stop x_jounce = {}",
+                p.x_jounce
+            ),
+        ));
+    }
+    let veh = Vehicle::new(p);
+    let ratio_at_jounce = veh.strut[0].volume_ratio(p.x_jounce);
+    if ratio_at_jounce < p.gas_volume_min {
+        return Err(inconsistent(
+            "x_jounce",
+            p.x_jounce,
+            format!(
+                "at the jounce stop the gas volume ratio 1 - kappa*x/H0 = {ratio_at_jounce:.4} is \
+                 already below gas_volume_min = {}: the stop must engage before the gas law's \
+                 singularity",
+                p.gas_volume_min
+            ),
+        ));
+    }
+    let q_flat = veh
+        .static_equilibrium([0.0; 2])
+        .map_err(|reason| ModelError::Equilibrium { reason })?;
+    let x = [
+        -q_flat[0] + p.a * q_flat[1] + q_flat[2],
+        -q_flat[0] - p.b * q_flat[1] + q_flat[3],
+    ];
+    let loads = veh.static_strut_loads();
+    for i in 0..2 {
+        let which = crate::model::error::corner_name(i);
+        if x[i] >= p.x_jounce {
+            return Err(inconsistent(
+                "m3",
+                p.m3,
+                format!(
+                    "the {which} strut's static load of {:.1} N compresses it to x = {:.4} m, beyond \
+                     the jounce stop x_jounce = {}: the gas spring cannot carry this load before \
+                     the stop (raise P0 or A1, move the stop, or lower the load)",
+                    loads[i], x[i], p.x_jounce
+                ),
+            ));
+        }
+        if x[i] <= p.x_rebound {
+            return Err(inconsistent(
+                "x_rebound",
+                p.x_rebound,
+                format!(
+                    "the {which} strut's static position x = {:.4} m lies on the rebound stop \
+                     (the gas preload A1*P0 exceeds the static load by too much)",
+                    x[i]
+                ),
+            ));
+        }
+    }
+    let statics = Statics {
+        x1_static: x[0],
+        x2_static: x[1],
+        k1_static: veh.strut[0].gas_stiffness(x[0]),
+        k2_static: veh.strut[1].gas_stiffness(x[1]),
+        Ft1_static: p.kt1 * (0.0 - q_flat[2]),
+        Ft2_static: p.kt2 * (0.0 - q_flat[3]),
+        Cp_effective: Vehicle::cp_effective(p),
+        Gd_effective: gd_of(p),
+    };
+    check_stability(p, &veh, x)?;
+    let coef = BranchCoef::for_vehicle(&veh, p.dt);
+    Ok(Derived {
+        veh,
+        coef,
+        statics,
+        q_flat,
+    })
+}
+
+/// Refuses a `dt` too large for the explicit integrator: every eigenvalue of the linearised
+/// explicit part (stops engaged, the stiffest case) must lie in RK4's stability region.
+fn check_stability(p: &Params, veh: &Vehicle, xs: [f64; 2]) -> Result<(), ModelError> {
+    let j = veh.explicit_jacobian(xs);
+    let eig = j.complex_eigenvalues();
+    // Modes far slower than the fastest are neutral (rigid motions, the S2 branch's conserved
+    // combination): their round-off sign must not decide stability.
+    let fastest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let stable = |h: f64| {
+        eig.iter()
+            .filter(|l| l.norm() > 1e-6 * fastest)
+            .all(|l| rk4_amplification(l.re * h, l.im * h) <= 1.0 + 1e-12)
+    };
+    if stable(p.dt) {
+        return Ok(());
+    }
+    let (mut lo, mut hi) = (0.0, p.dt);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid) { lo = mid } else { hi = mid }
+    }
+    Err(ModelError::Inconsistent {
+        name: "dt",
+        value: p.dt,
+        reason: format!(
+            "too large for the explicit integrator with these parameters: the stiffest mode \
+             (|lambda| = {fastest:.1} 1/s, stops engaged) needs dt <= {lo:.6} s"
+        ),
+    })
+}
