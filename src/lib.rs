@@ -9,12 +9,15 @@
 //! - `binding` and `fmi2`: the FMI face. `fmi2` is a generic adapter (the only `unsafe`
 //!   code); `binding` maps the variable table onto the simulation.
 
+// Physics indexes corners and coordinates by number, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 pub mod model;
 pub mod sim;
 pub mod solver;
 
-// mod binding;
-// pub mod fmi2;
+pub mod binding;
+pub mod fmi2;
 
 pub use model::error::ModelError;
 pub use model::types::{

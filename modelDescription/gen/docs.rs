@@ -144,8 +144,8 @@ th{background:#eee}code{background:#f4f4f4;padding:0 .2em}</style>\n</head>\n<bo
                 escape(&v.causality),
                 escape(&v.variability),
                 escape(v.unit.as_deref().unwrap_or("")),
-                escape(&start_text(t, v)),
-                escape(&range_text(t, v)),
+                escape(start_text(t, v)),
+                escape(range_text(t, v)),
                 escape(&v.description)
             )
             .unwrap();

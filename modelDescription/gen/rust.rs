@@ -372,10 +372,10 @@ pub fn binding(t: &Table, guid: &str) -> String {
     r += "/// The value of a String variable (all are constants).\n";
     r += "pub fn get_string(vr: u32) -> Option<&'static str> {\n    match vr {\n";
     for v in &t.var {
-        if v.ty == "String" {
-            if let Ok(Some(Start::Str(s))) = t.start(v) {
-                writeln!(r, "        {} => Some({s:?}),", v.vr).unwrap();
-            }
+        if v.ty == "String"
+            && let Ok(Some(Start::Str(s))) = t.start(v)
+        {
+            writeln!(r, "        {} => Some({s:?}),", v.vr).unwrap();
         }
     }
     r += "        _ => None,\n    }\n}\n";

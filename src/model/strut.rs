@@ -41,8 +41,7 @@ impl Strut {
     #[inline(always)]
     pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
         let w = self.volume_ratio(x);
-        // Negated test so that NaN also fails.
-        if !(w >= self.ratio_min) {
+        if w.is_nan() || w < self.ratio_min {
             return Err(NearSingular { ratio: w });
         }
         Ok(self.f0 * (-self.r * w.ln()).exp())

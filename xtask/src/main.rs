@@ -1,1 +1,71 @@
-fn main() {}
+//! Project tasks (the `cargo xtask` pattern): `cargo xtask <task>`.
+//!
+//! - `fmu`: build the FMU in release mode and bundle `target/fmu/hpis.fmu`.
+//! - `test`: every test: `cargo test`, then the `.fmu` and the pytest suites of `fmu-tests/`
+//!   in a Python virtual environment this task creates under `target/`.
+//! - `readme`: refresh the README's variable table from the variable table.
+//! - `study`: the paper's optimisation study (see `study.rs`).
+
+mod fmu;
+mod python;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("fmu") => fmu::build().map(|p| println!("{}", p.display())),
+        Some("test") => test(&args[1..]),
+        Some("readme") => fmu::readme(false),
+        Some("check-readme") => fmu::readme(true),
+        _ => {
+            eprintln!("usage: cargo xtask <fmu | test [pytest args] | readme | check-readme>");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs a command, failing with its description if it fails.
+pub fn run(cmd: &mut std::process::Command) -> Result<(), String> {
+    let shown = format!("{cmd:?}");
+    eprintln!("+ {shown}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run {shown}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{shown} failed ({status})"))
+    }
+}
+
+/// The workspace root (this crate lives in `xtask/`).
+pub fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask/ has a parent")
+        .to_path_buf()
+}
+
+fn test(pytest_args: &[String]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(std::process::Command::new(&cargo)
+        .current_dir(root())
+        .args(["test", "--workspace"]))?;
+    fmu::readme(true)?;
+    let fmu = fmu::build()?;
+    let py = python::venv()?;
+    let mut cmd = std::process::Command::new(py);
+    cmd.current_dir(root())
+        .env("HPIS_FMU", &fmu)
+        .args(["-m", "pytest", "fmu-tests", "-q", "-ra"])
+        .args(pytest_args);
+    run(&mut cmd)
+}

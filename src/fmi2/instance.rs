@@ -1,0 +1,702 @@
+//! One FMU instance behind the C ABI: FMI 2.0's Co-Simulation state machine, logging, and the
+//! checks every call gets before the model sees it. Generic over the [`Model`]; safe code
+//! (the pointers are unpacked in `abi.rs`).
+
+use super::model::{Model, Phase};
+use super::state::{self, FsmState, Snapshot};
+use super::types::{ComponentEnvironment, FmiString, LoggerFn, Status};
+use super::vars::{Causality, FmiType, VarInfo, Variability};
+use std::collections::HashSet;
+use std::ffi::{CStr, CString};
+
+/// Which states allow which call (FMI 2.0, section 4.2.4; Co-Simulation only).
+pub mod allowed {
+    use super::FsmState::*;
+    const fn mask(states: &[super::FsmState]) -> u16 {
+        let mut m = 0;
+        let mut i = 0;
+        while i < states.len() {
+            m |= 1 << (states[i] as u16);
+            i += 1;
+        }
+        m
+    }
+    pub const SET_DEBUG_LOGGING: u16 = mask(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ]);
+    /// fmi2FreeInstance also in Fatal, so that a master can at least release the memory.
+    pub const FREE_INSTANCE: u16 = SET_DEBUG_LOGGING | mask(&[Fatal]);
+    pub const SETUP_EXPERIMENT: u16 = mask(&[Instantiated]);
+    pub const ENTER_INITIALIZATION_MODE: u16 = mask(&[Instantiated]);
+    pub const EXIT_INITIALIZATION_MODE: u16 = mask(&[InitializationMode]);
+    pub const TERMINATE: u16 = mask(&[StepComplete, StepFailed]);
+    pub const RESET: u16 = SET_DEBUG_LOGGING;
+    pub const GET: u16 = mask(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+    ]);
+    pub const SET: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
+    pub const FMU_STATE: u16 = SET_DEBUG_LOGGING;
+    pub const DIRECTIONAL_DERIVATIVE: u16 = GET;
+    pub const SET_INPUT_DERIVATIVES: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET_OUTPUT_DERIVATIVES: u16 =
+        mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const DO_STEP: u16 = mask(&[StepComplete]);
+    /// Only in StepInProgress, which this FMU never enters (no asynchronous steps).
+    pub const CANCEL_STEP: u16 = 0;
+    pub const GET_STATUS: u16 = mask(&[StepComplete, StepFailed, Terminated]);
+}
+
+/// The master's logger and what it needs, copyable so a model can log while it is borrowed.
+#[derive(Clone, Copy)]
+pub struct Logger {
+    logger: Option<LoggerFn>,
+    env: ComponentEnvironment,
+    /// Points into the instance's own `CString`, which never moves while the instance lives.
+    name: FmiString,
+}
+
+impl Logger {
+    pub fn new(logger: Option<LoggerFn>, env: ComponentEnvironment, name: &CStr) -> Logger {
+        Logger {
+            logger,
+            env,
+            name: name.as_ptr(),
+        }
+    }
+
+    /// Calls the master's logger with `"%s"` as the format, so a `%` in a message stays text.
+    pub fn log(&self, status: Status, category: &CStr, message: &str) {
+        let Some(logger) = self.logger else { return };
+        let msg = CString::new(message.replace('\0', "\\0")).expect("NULs replaced");
+        // SAFETY: the master gave us this C-variadic logger; we pass it valid NUL-terminated
+        // strings that outlive the call, and one `%s` argument matching the format.
+        unsafe {
+            logger(
+                self.env,
+                self.name,
+                status as i32,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            )
+        };
+    }
+}
+
+/// One instance of model `M`.
+pub struct Instance<M: Model> {
+    name: CString,
+    logger: Logger,
+    pub(crate) state: FsmState,
+    logging_on: bool,
+    /// The declared categories, and whether each is on.
+    categories: Vec<(CString, bool)>,
+    model: M,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    /// FMU states handed out and not yet freed (as addresses): only these are accepted back.
+    pub(crate) snapshots: HashSet<usize>,
+    /// fmi2GetString's results, valid until the next call on this instance.
+    strings: Vec<CString>,
+}
+
+const CAT_ERROR: &CStr = c"logStatusError";
+const CAT_FATAL: &CStr = c"logStatusFatal";
+const CAT_WARNING: &CStr = c"logStatusWarning";
+const CAT_CALLS: &CStr = c"logCalls";
+const CAT_EVENTS: &CStr = c"logEvents";
+
+/// A time tolerance: two communication points this close are the same point.
+fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(
+        name: CString,
+        logger: Option<LoggerFn>,
+        env: ComponentEnvironment,
+        logging_on: bool,
+    ) -> Self {
+        let categories = M::LOG_CATEGORIES
+            .iter()
+            .map(|c| {
+                (
+                    CString::new(*c).expect("category names have no NUL"),
+                    logging_on,
+                )
+            })
+            .collect();
+        let logger = Logger::new(logger, env, &name);
+        Instance {
+            name,
+            logger,
+            state: FsmState::Instantiated,
+            logging_on,
+            categories,
+            model: M::new(),
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            snapshots: HashSet::new(),
+            strings: Vec::new(),
+        }
+    }
+
+    pub fn name(&self) -> &CStr {
+        &self.name
+    }
+
+    pub fn logger(&self) -> Logger {
+        self.logger
+    }
+
+    fn enabled(&self, category: &CStr) -> bool {
+        self.logging_on
+            && self
+                .categories
+                .iter()
+                .any(|(c, on)| *on && c.as_c_str() == category)
+    }
+
+    pub fn log_call(&self, text: impl FnOnce() -> String) {
+        if self.enabled(CAT_CALLS) {
+            self.logger.log(Status::Ok, CAT_CALLS, &text());
+        }
+    }
+
+    pub fn warn(&self, message: &str) {
+        if self.enabled(CAT_WARNING) {
+            self.logger.log(Status::Warning, CAT_WARNING, message);
+        }
+    }
+
+    /// Logs an error (always: failing loudly is the point) and enters the Error state.
+    pub fn error(&mut self, function: &str, message: &str) -> Status {
+        self.logger
+            .log(Status::Error, CAT_ERROR, &format!("{function}: {message}"));
+        if self.state != FsmState::Fatal {
+            self.state = FsmState::Error;
+        }
+        Status::Error
+    }
+
+    /// After a panic: the instance cannot be trusted any more.
+    pub fn fatal(&mut self, function: &str, message: &str) -> Status {
+        self.logger.log(
+            Status::Fatal,
+            CAT_FATAL,
+            &format!("{function}: internal error ({message}); the instance can only be freed"),
+        );
+        self.state = FsmState::Fatal;
+        Status::Fatal
+    }
+
+    /// Refuses a call the state machine does not allow now.
+    pub fn check(&mut self, function: &str, mask: u16) -> Result<(), Status> {
+        if mask & self.state.bit() != 0 {
+            return Ok(());
+        }
+        let now = self.state.name();
+        let msg = match self.state {
+            FsmState::Fatal => "the instance is in the Fatal state after an internal error; only fmi2FreeInstance is allowed".to_string(),
+            FsmState::Error => "illegal call in state Error: after an fmi2Error only getting values, \
+                                fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance are allowed"
+                .to_string(),
+            _ => format!("illegal call sequence: {function} is not allowed in state {now}"),
+        };
+        Err(self.error(function, &msg))
+    }
+
+    fn phase(&self) -> Phase {
+        match self.state {
+            FsmState::Instantiated => Phase::Instantiated,
+            FsmState::InitializationMode => Phase::Initialization,
+            _ => Phase::Stepping,
+        }
+    }
+
+    // ------------------------------------------------------------------------ lifecycle
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&CStr]) -> Status {
+        if let Err(s) = self.check("fmi2SetDebugLogging", allowed::SET_DEBUG_LOGGING) {
+            return s;
+        }
+        for c in categories {
+            if !self.categories.iter().any(|(k, _)| k.as_c_str() == *c) {
+                let known: Vec<&str> = M::LOG_CATEGORIES.to_vec();
+                let msg = format!(
+                    "unknown log category '{}' (declared: {})",
+                    c.to_string_lossy(),
+                    known.join(", ")
+                );
+                return self.error("fmi2SetDebugLogging", &msg);
+            }
+        }
+        self.logging_on = on;
+        for (k, enabled) in &mut self.categories {
+            if categories.is_empty() || categories.contains(&k.as_c_str()) {
+                *enabled = on;
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        const F: &str = "fmi2SetupExperiment";
+        if let Err(s) = self.check(F, allowed::SETUP_EXPERIMENT) {
+            return s;
+        }
+        if !start.is_finite() {
+            return self.error(
+                F,
+                &format!("startTime = {start} refused: it must be finite"),
+            );
+        }
+        if let Some(stop) = stop
+            && !(stop.is_finite() && stop >= start)
+        {
+            return self.error(
+                F,
+                &format!("stopTime = {stop} refused: it must be finite and >= startTime = {start}"),
+            );
+        }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return self.error(
+                F,
+                &format!("tolerance = {tol} refused: it must be finite and > 0"),
+            );
+        }
+        if tolerance.is_some() {
+            self.warn("the tolerance is ignored: this FMU integrates with the fixed step dt");
+        }
+        self.time = start;
+        self.start_time = start;
+        self.stop_time = stop;
+        self.model.setup_experiment(start, stop);
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.check(
+            "fmi2EnterInitializationMode",
+            allowed::ENTER_INITIALIZATION_MODE,
+        ) {
+            return s;
+        }
+        self.state = FsmState::InitializationMode;
+        Status::Ok
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.check(F, allowed::EXIT_INITIALIZATION_MODE) {
+            return s;
+        }
+        match self.model.exit_initialization() {
+            Ok(()) => {
+                self.state = FsmState::StepComplete;
+                Status::Ok
+            }
+            Err(e) => self.error(F, &e),
+        }
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.check("fmi2Terminate", allowed::TERMINATE) {
+            return s;
+        }
+        self.state = FsmState::Terminated;
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        if let Err(s) = self.check("fmi2Reset", allowed::RESET) {
+            return s;
+        }
+        self.model = M::new();
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.state = FsmState::Instantiated;
+        Status::Ok
+    }
+
+    // ------------------------------------------------------------------------ values
+
+    /// The variable of FMI type `ty` with value reference `vr`, or the reason there is none.
+    fn variable(ty: FmiType, vr: u32) -> Result<&'static VarInfo, String> {
+        if let Some(i) = M::index_of(ty, vr) {
+            return Ok(&M::variables()[i]);
+        }
+        match M::variables().iter().find(|v| v.vr == vr) {
+            Some(v) => Err(format!(
+                "value reference {vr} is '{}', a {}: use fmi2{}{}",
+                v.name,
+                v.kind.type_name(),
+                "Get/Set",
+                v.kind.fmi_type().name()
+            )),
+            None => Err(format!(
+                "value reference {vr} does not exist (no {} variable has it)",
+                ty.name()
+            )),
+        }
+    }
+
+    /// Whether `v` may be set now, per FMI 2.0's rules for each state.
+    fn settable(&self, v: &VarInfo) -> Result<(), String> {
+        let name = v.name;
+        let what = match v.causality {
+            Causality::Output => "an output",
+            Causality::CalculatedParameter => "a calculated parameter",
+            Causality::Local => "a local variable",
+            Causality::Parameter | Causality::Input => "",
+        };
+        if !what.is_empty() {
+            return Err(format!("'{name}' is {what} and cannot be set"));
+        }
+        if v.variability == Variability::Constant {
+            return Err(format!("'{name}' is a constant and cannot be set"));
+        }
+        match self.state {
+            FsmState::Instantiated | FsmState::InitializationMode => Ok(()),
+            FsmState::StepComplete => {
+                if v.causality == Causality::Input || v.variability == Variability::Tunable {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "'{name}' is a fixed parameter: it can only be set before fmi2ExitInitializationMode \
+                         (tunable are b1, b2, c1, c2; inputs zr_front, zr_rear)"
+                    ))
+                }
+            }
+            s => Err(format!("'{name}' cannot be set in state {}", s.name())),
+        }
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        const F: &str = "fmi2GetReal";
+        if let Err(s) = self.check(F, allowed::GET) {
+            return s;
+        }
+        let phase = self.phase();
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let v = match Self::variable(FmiType::Real, *vr) {
+                Ok(v) => v,
+                Err(e) => return self.error(F, &e),
+            };
+            match self.model.get_real(*vr, phase) {
+                Ok(x) if x.is_finite() => *o = x,
+                Ok(x) => return self.error(F, &format!("'{}' = {x} is not finite", v.name)),
+                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        const F: &str = "fmi2GetInteger";
+        if let Err(s) = self.check(F, allowed::GET) {
+            return s;
+        }
+        let phase = self.phase();
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let v = match Self::variable(FmiType::Integer, *vr) {
+                Ok(v) => v,
+                Err(e) => return self.error(F, &e),
+            };
+            match self.model.get_integer(*vr, phase) {
+                Ok(x) => *o = x,
+                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        const F: &str = "fmi2GetBoolean";
+        if let Err(s) = self.check(F, allowed::GET) {
+            return s;
+        }
+        let phase = self.phase();
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let v = match Self::variable(FmiType::Boolean, *vr) {
+                Ok(v) => v,
+                Err(e) => return self.error(F, &e),
+            };
+            match self.model.get_boolean(*vr, phase) {
+                Ok(x) => *o = x as i32,
+                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
+            }
+        }
+        Status::Ok
+    }
+
+    /// The strings stay valid until the next call on this instance that returns strings.
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<&[CString], Status> {
+        const F: &str = "fmi2GetString";
+        self.check(F, allowed::GET)?;
+        self.strings.clear();
+        for vr in vrs {
+            let v = Self::variable(FmiType::String, *vr).map_err(|e| self.error(F, &e))?;
+            let s = self
+                .model
+                .get_string(*vr)
+                .map_err(|e| self.error(F, &format!("'{}': {e}", v.name)))?;
+            self.strings
+                .push(CString::new(s.replace('\0', "")).expect("NULs removed"));
+        }
+        Ok(&self.strings)
+    }
+
+    /// Checks every value first, so a refused array changes nothing.
+    fn prepare_set(
+        &mut self,
+        function: &str,
+        ty: FmiType,
+        vrs: &[u32],
+    ) -> Result<Vec<&'static VarInfo>, Status> {
+        self.check(function, allowed::SET)?;
+        let mut vars = Vec::with_capacity(vrs.len());
+        for vr in vrs {
+            let v = Self::variable(ty, *vr).map_err(|e| self.error(function, &e))?;
+            self.settable(v).map_err(|e| self.error(function, &e))?;
+            vars.push(v);
+        }
+        Ok(vars)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        const F: &str = "fmi2SetReal";
+        let vars = match self.prepare_set(F, FmiType::Real, vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = v.check_real(*x) {
+                return self.error(F, &e);
+            }
+        }
+        let phase = self.phase();
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = self.model.set_real(v.vr, *x, phase) {
+                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        const F: &str = "fmi2SetInteger";
+        let vars = match self.prepare_set(F, FmiType::Integer, vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = v.check_integer(*x) {
+                return self.error(F, &e);
+            }
+        }
+        let phase = self.phase();
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = self.model.set_integer(v.vr, *x, phase) {
+                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        const F: &str = "fmi2SetBoolean";
+        let vars = match self.prepare_set(F, FmiType::Boolean, vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        for (v, x) in vars.iter().zip(values) {
+            if *x != 0 && *x != 1 {
+                return self.error(
+                    F,
+                    &format!("{} = {x} refused: an fmi2Boolean is 0 or 1", v.name),
+                );
+            }
+        }
+        let phase = self.phase();
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = self.model.set_boolean(v.vr, *x != 0, phase) {
+                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    /// Every String variable of this FMU is a constant: checks and refuses.
+    pub fn set_string(&mut self, vrs: &[u32]) -> Status {
+        const F: &str = "fmi2SetString";
+        match self.prepare_set(F, FmiType::String, vrs) {
+            Ok(vars) if vars.is_empty() => Status::Ok,
+            Ok(vars) => {
+                let msg = format!("'{}' cannot be set", vars[0].name);
+                self.error(F, &msg)
+            }
+            Err(s) => s,
+        }
+    }
+
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Status {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        if let Err(s) = self.check(F, allowed::SET_INPUT_DERIVATIVES) {
+            return s;
+        }
+        let phase = self.phase();
+        for ((vr, order), x) in vrs.iter().zip(orders).zip(values) {
+            let v = match Self::variable(FmiType::Real, *vr) {
+                Ok(v) if v.causality == Causality::Input => v,
+                Ok(v) => return self.error(F, &format!("'{}' is not an input", v.name)),
+                Err(e) => return self.error(F, &e),
+            };
+            if let Err(e) = self.model.set_input_derivative(v.vr, *order, *x, phase) {
+                return self.error(F, &format!("'{}': {e}", v.name));
+            }
+        }
+        Status::Ok
+    }
+
+    // ------------------------------------------------------------------------ stepping
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.check(F, allowed::DO_STEP) {
+            return s;
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.error(
+                F,
+                &format!("communicationStepSize = {h} refused: it must be finite and > 0"),
+            );
+        }
+        if !t.is_finite() || !same_time(t, self.time) {
+            let msg = format!(
+                "currentCommunicationPoint = {t} refused: the FMU is at t = {} (steps continue where the \
+                 last one ended; restore an FMU state to go back)",
+                self.time
+            );
+            return self.error(F, &msg);
+        }
+        let t_end = t + h;
+        if t_end == t {
+            return self.error(
+                F,
+                &format!("communicationStepSize = {h} is below the time resolution at t = {t}"),
+            );
+        }
+        if let Some(stop) = self.stop_time
+            && t_end > stop
+            && !same_time(t_end, stop)
+        {
+            return self.error(
+                F,
+                &format!("the step to t = {t_end} passes stopTime = {stop}"),
+            );
+        }
+        let result = if self.enabled(CAT_EVENTS) {
+            let logger = self.logger;
+            let mut sink = |msg: String| logger.log(Status::Ok, CAT_EVENTS, &msg);
+            self.model.do_step(t, h, Some(&mut sink))
+        } else {
+            self.model.do_step(t, h, None)
+        };
+        match result {
+            Ok(()) => {
+                self.time = t_end;
+                Status::Ok
+            }
+            Err(e) => self.error(F, &e),
+        }
+    }
+
+    pub fn last_successful_time(&mut self) -> Result<f64, Status> {
+        self.check("fmi2GetRealStatus", allowed::GET_STATUS)?;
+        Ok(self.model.last_successful_time())
+    }
+
+    pub fn check_status_call(&mut self, function: &str) -> Result<(), Status> {
+        self.check(function, allowed::GET_STATUS)
+    }
+
+    // ------------------------------------------------------------------------ FMU state
+
+    pub fn snapshot(&mut self, function: &str) -> Result<Snapshot<M>, Status> {
+        self.check(function, allowed::FMU_STATE)?;
+        Ok(Snapshot {
+            fsm: self.state,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            model: self.model.clone(),
+        })
+    }
+
+    pub fn restore(&mut self, snap: &Snapshot<M>) -> Status {
+        const F: &str = "fmi2SetFMUstate";
+        if let Err(s) = self.check(F, allowed::FMU_STATE) {
+            return s;
+        }
+        self.model = snap.model.clone();
+        self.time = snap.time;
+        self.start_time = snap.start_time;
+        self.stop_time = snap.stop_time;
+        self.state = snap.fsm;
+        Status::Ok
+    }
+
+    pub fn serialize(&mut self, snap: &Snapshot<M>) -> Result<Vec<u8>, Status> {
+        const F: &str = "fmi2SerializeFMUstate";
+        self.check(F, allowed::FMU_STATE)?;
+        state::encode(snap).map_err(|e| self.error(F, &e))
+    }
+
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot<M>, Status> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        self.check(F, allowed::FMU_STATE)?;
+        let mut snap =
+            state::decode::<M>(bytes).map_err(|e| self.error(F, &format!("refused: {e}")))?;
+        if matches!(snap.fsm, FsmState::Fatal) {
+            return Err(self.error(F, "refused: the state was taken in the Fatal state"));
+        }
+        if !(snap.time.is_finite()
+            && snap.start_time.is_finite()
+            && snap.stop_time.is_none_or(f64::is_finite))
+        {
+            return Err(self.error(F, "refused: the state's times are not finite"));
+        }
+        snap.model
+            .restored()
+            .map_err(|e| self.error(F, &format!("refused: {e}")))?;
+        Ok(snap)
+    }
+}
