@@ -8,7 +8,7 @@ use crate::model::error::ModelError;
 use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
 use crate::model::road::{ExternalRoad, Road, RoadIntegrals, RoadSample, gd_of};
 use crate::model::types::{Inputs, Layout, Outputs, Params, RoadSource, Statics};
-use crate::solver::{BranchCoef, rk4_amplification, step};
+use crate::solver::{BranchCoef, InLayout, amplification, step};
 use serde::{Deserialize, Serialize};
 
 /// Something physical that happened inside a step, seen at an internal step boundary.
@@ -307,7 +307,7 @@ impl Simulation {
                 partial = BranchCoef::for_vehicle(veh, h);
                 &partial
             };
-            let y = step::<L>(veh, coef, &self.y, &now.k1, h, &road.stages)
+            let y = step(&InLayout::<L>(veh), coef, &self.y, &now.k1, h, &road.stages)
                 .map_err(|f| self.fault(f, t_next))?;
             if !y.iter().all(|v| v.is_finite()) {
                 return Err(ModelError::NonFinite {
@@ -612,24 +612,16 @@ fn derive(p: &Params) -> Result<Derived, ModelError> {
     })
 }
 
-/// Refuses a `dt` too large for the explicit integrator: every eigenvalue of the linearised
-/// explicit part (stops engaged, the stiffest case) must lie in RK4's stability region.
+/// Refuses a `dt` too large for the integrator: linearised at the static position with both
+/// stops engaged (the stiffest the vehicle gets), one step must not amplify any mode.
 fn check_stability(p: &Params, veh: &Vehicle, xs: [f64; 2]) -> Result<(), ModelError> {
-    let j = veh.explicit_jacobian(xs);
-    let eig = j.complex_eigenvalues();
-    // Modes far slower than the fastest are neutral (rigid motions, the S2 branch's conserved
-    // combination): their round-off sign must not decide stability.
-    let fastest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    let stable = |h: f64| {
-        eig.iter()
-            .filter(|l| l.norm() > 1e-6 * fastest)
-            .all(|l| rk4_amplification(l.re * h, l.im * h) <= 1.0 + 1e-12)
-    };
+    // Neutral modes (rigid motions, the S2 branch's conserved combination) sit at 1 to round-off.
+    let stable = |h: f64| amplification(veh, xs, h) <= 1.0 + 1e-9;
     if stable(p.dt) {
         return Ok(());
     }
     let (mut lo, mut hi) = (0.0, p.dt);
-    for _ in 0..60 {
+    for _ in 0..50 {
         let mid = 0.5 * (lo + hi);
         if stable(mid) { lo = mid } else { hi = mid }
     }
@@ -637,8 +629,8 @@ fn check_stability(p: &Params, veh: &Vehicle, xs: [f64; 2]) -> Result<(), ModelE
         name: "dt",
         value: p.dt,
         reason: format!(
-            "too large for the explicit integrator with these parameters: the stiffest mode \
-             (|lambda| = {fastest:.1} 1/s, stops engaged) needs dt <= {lo:.6} s"
+            "too large for the integrator with these parameters: with the stops engaged (the \
+             stiffest case) a step amplifies the fastest mode; stable up to dt = {lo:.3e} s"
         ),
     })
 }

@@ -8,6 +8,49 @@
 
 use crate::model::halfcar::{Fault, NY, S2, State, Vehicle};
 use crate::model::road::RoadSample;
+use nalgebra::SMatrix;
+
+/// A right-hand side the step can integrate: the vehicle in one layout, or its linearisation
+/// (so the stability check analyses the very formulas the simulation uses).
+pub trait Rhs {
+    /// Whether the S2 branch states exist (and take the exponential formulas).
+    fn has_branch(&self) -> bool;
+    fn rhs(&self, y: &State, road: &RoadSample, dy: &mut State) -> Result<(), Fault>;
+}
+
+/// The vehicle in layout `L`.
+pub struct InLayout<'a, const L: u8>(pub &'a Vehicle);
+
+impl<const L: u8> Rhs for InLayout<'_, L> {
+    #[inline(always)]
+    fn has_branch(&self) -> bool {
+        L == S2
+    }
+
+    #[inline(always)]
+    fn rhs(&self, y: &State, road: &RoadSample, dy: &mut State) -> Result<(), Fault> {
+        self.0.eval::<L>(y, road, dy).map(|_| ())
+    }
+}
+
+/// `y' = J y`: the linearised explicit part (the S2 branch's `-(c/b) u` stays with the
+/// exponential coefficients).
+pub struct Linear<'a> {
+    pub jacobian: &'a SMatrix<f64, NY, NY>,
+    pub branch: bool,
+}
+
+impl Rhs for Linear<'_> {
+    fn has_branch(&self) -> bool {
+        self.branch
+    }
+
+    fn rhs(&self, y: &State, _road: &RoadSample, dy: &mut State) -> Result<(), Fault> {
+        let v = self.jacobian * nalgebra::SVector::<f64, NY>::from_column_slice(y);
+        dy.copy_from_slice(v.as_slice());
+        Ok(())
+    }
+}
 
 /// `[phi1, phi2, phi3](z)` with `phi_k(z) = sum_j z^j/(j+k)!`, for `z <= 0`, accurate everywhere:
 /// the Taylor series near 0 (where the closed forms cancel), the recurrence
@@ -93,8 +136,8 @@ impl BranchCoef {
 /// the outputs and events at the step's start); `road` holds the road for stages 2, 3 and 4
 /// (see `Road::stage_values`).
 #[inline(always)]
-pub fn step<const L: u8>(
-    veh: &Vehicle,
+pub fn step<R: Rhs>(
+    f: &R,
     coef: &[BranchCoef; 2],
     y: &State,
     k1: &State,
@@ -108,40 +151,40 @@ pub fn step<const L: u8>(
     for i in 0..8 {
         yt[i] = y[i] + hh * k1[i];
     }
-    if L == S2 {
+    if f.has_branch() {
         for c in 0..2 {
             yt[8 + c] = coef[c].e_half * y[8 + c] + coef[c].p_half * k1[8 + c];
         }
     }
-    veh.eval::<L>(&yt, &road[0], &mut k2)?;
+    f.rhs(&yt, &road[0], &mut k2)?;
     let ua = [yt[8], yt[9]];
 
     for i in 0..8 {
         yt[i] = y[i] + hh * k2[i];
     }
-    if L == S2 {
+    if f.has_branch() {
         for c in 0..2 {
             yt[8 + c] = coef[c].e_half * y[8 + c] + coef[c].p_half * k2[8 + c];
         }
     }
-    veh.eval::<L>(&yt, &road[1], &mut k3)?;
+    f.rhs(&yt, &road[1], &mut k3)?;
 
     for i in 0..8 {
         yt[i] = y[i] + h * k3[i];
     }
-    if L == S2 {
+    if f.has_branch() {
         for c in 0..2 {
             yt[8 + c] = coef[c].e_half * ua[c] + coef[c].p_half * (2.0 * k3[8 + c] - k1[8 + c]);
         }
     }
-    veh.eval::<L>(&yt, &road[2], &mut k4)?;
+    f.rhs(&yt, &road[2], &mut k4)?;
 
     let h6 = h / 6.0;
     let mut out = *y;
     for i in 0..8 {
         out[i] = y[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
-    if L == S2 {
+    if f.has_branch() {
         for c in 0..2 {
             let k = &coef[c];
             out[8 + c] = k.e_full * y[8 + c]
@@ -153,12 +196,33 @@ pub fn step<const L: u8>(
     Ok(out)
 }
 
-/// RK4's stability function `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24` at a complex `z`: a linear
-/// mode `y' = lambda*y` stays bounded iff `|R(lambda*h)| <= 1`.
-pub fn rk4_amplification(re: f64, im: f64) -> f64 {
-    let z = nalgebra::Complex::new(re, im);
-    let r = 1.0 + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0;
-    r.norm()
+/// The largest amplification over one step of `dt` of the linearised vehicle: the spectral
+/// radius of the step's matrix, built column by column by the step itself. Above 1 the
+/// integration is unstable.
+pub fn amplification(veh: &Vehicle, xs: [f64; 2], dt: f64) -> f64 {
+    let jacobian = veh.explicit_jacobian(xs);
+    let lin = Linear {
+        jacobian: &jacobian,
+        branch: veh.layout == crate::model::types::Layout::S2,
+    };
+    let coef = BranchCoef::for_vehicle(veh, dt);
+    let road = [RoadSample::default(); 3];
+    let mut phi = SMatrix::<f64, NY, NY>::zeros();
+    for j in 0..NY {
+        let mut y = [0.0; NY];
+        y[j] = 1.0;
+        let mut k1 = [0.0; NY];
+        let _ = lin.rhs(&y, &road[0], &mut k1);
+        let y1 =
+            step(&lin, &coef, &y, &k1, dt, &road).expect("a linear right-hand side cannot fault");
+        for i in 0..NY {
+            phi[(i, j)] = y1[i];
+        }
+    }
+    phi.complex_eigenvalues()
+        .iter()
+        .map(|m| m.norm())
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
@@ -241,10 +305,21 @@ mod tests {
     }
 
     #[test]
-    fn amplification_marks_the_rk4_stability_boundary() {
-        assert!(rk4_amplification(0.0, 2.8) < 1.0);
-        assert!(rk4_amplification(0.0, 2.9) > 1.0);
-        assert!(rk4_amplification(-2.7, 0.0) < 1.0);
-        assert!(rk4_amplification(-2.8, 0.0) > 1.0);
+    fn the_step_matrix_is_rk4s_stability_function_for_a_slow_branch() {
+        // A vehicle in S0 linearised: its step matrix's eigenvalues are R(lambda h) with
+        // RK4's R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, so stability ends near |lambda| h = 2.8.
+        let p = crate::Params {
+            layout: crate::Layout::S0,
+            ..crate::Params::default()
+        };
+        let veh = Vehicle::new(&p);
+        let fast = veh
+            .explicit_jacobian([0.0; 2])
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max);
+        assert!(amplification(&veh, [0.0; 2], 2.0 / fast) <= 1.0);
+        assert!(amplification(&veh, [0.0; 2], 3.5 / fast) > 1.0);
     }
 }

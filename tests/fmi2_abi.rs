@@ -1,0 +1,582 @@
+//! The C ABI as a master sees it: lifecycle, the state machine, value checks, FMU state,
+//! independence of instances, and the accuracy promises that involve communication steps.
+
+mod common;
+
+use common::{Fmu, RMS, max_rel};
+use hpis::binding::{GUID, vr};
+use hpis::fmi2::abi::*;
+use hpis::fmi2::types::{CO_SIMULATION, CallbackFunctions, FmuStatePtr, MODEL_EXCHANGE, Status};
+use std::ffi::{CStr, c_char, c_void};
+
+#[test]
+fn platform_and_version() {
+    assert_eq!(
+        unsafe { CStr::from_ptr(fmi2GetTypesPlatform()) },
+        c"default"
+    );
+    assert_eq!(unsafe { CStr::from_ptr(fmi2GetVersion()) }, c"2.0");
+}
+
+#[test]
+fn default_run_gives_finite_outputs_and_rms() {
+    let f = Fmu::new("default");
+    f.init();
+    assert_eq!(f.run(0.0, 10.0, 0.01), Status::Ok, "{:?}", f.take_log());
+    let rms = f.rms();
+    assert!(rms.iter().all(|r| r.is_finite() && *r > 0.0), "{rms:?}");
+    // Static quantities with the default vehicle: x = 0 is (nearly) the static position.
+    let xs = f
+        .get_real(&[vr::X1_STATIC, vr::X2_STATIC, vr::FT1_STATIC])
+        .unwrap();
+    assert!(xs[0].abs() < 1e-6 && xs[1].abs() < 1e-6, "{xs:?}");
+    let w1 = 10689.5 * 9.81 / 2.0 + 550.0 * 9.81;
+    assert!((xs[2] - w1).abs() < 1e-6 * w1);
+    assert_eq!(fmi2Terminate(f.c), Status::Ok);
+}
+
+#[test]
+fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
+    let log = Fmu::with_guid("x", "{00000000-0000-0000-0000-000000000000}")
+        .err()
+        .expect("refused");
+    assert!(
+        log.iter().any(|l| l.contains("GUID") && l.contains(GUID)),
+        "{log:?}"
+    );
+
+    let sink = std::sync::Mutex::new(Vec::<String>::new());
+    let cb = CallbackFunctions {
+        logger: Some(common::logger()),
+        allocate_memory: Some(libc_calloc),
+        free_memory: Some(libc_free),
+        step_finished: None,
+        component_environment: &sink as *const _ as *mut c_void,
+    };
+    let guid = std::ffi::CString::new(GUID).unwrap();
+    let c = unsafe {
+        fmi2Instantiate(
+            c"me".as_ptr(),
+            MODEL_EXCHANGE,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    assert!(
+        sink.lock()
+            .unwrap()
+            .iter()
+            .any(|l| l.contains("Co-Simulation"))
+    );
+    // NULL callbacks: refused, and nothing to log to.
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            CO_SIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+}
+
+unsafe extern "C" fn libc_calloc(n: usize, s: usize) -> *mut c_void {
+    unsafe { libc::calloc(n, s) }
+}
+unsafe extern "C" fn libc_free(p: *mut c_void) {
+    unsafe { libc::free(p) }
+}
+unsafe extern "C" fn no_memory(_: usize, _: usize) -> *mut c_void {
+    std::ptr::null_mut()
+}
+
+#[test]
+fn allocator_returning_null_and_null_logger_are_handled() {
+    let sink = std::sync::Mutex::new(Vec::<String>::new());
+    let guid = std::ffi::CString::new(GUID).unwrap();
+    let cb = CallbackFunctions {
+        logger: Some(common::logger()),
+        allocate_memory: Some(no_memory),
+        free_memory: Some(libc_free),
+        step_finished: None,
+        component_environment: &sink as *const _ as *mut c_void,
+    };
+    let c = unsafe {
+        fmi2Instantiate(
+            c"oom".as_ptr(),
+            CO_SIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            1,
+        )
+    };
+    assert!(c.is_null());
+    assert!(
+        sink.lock()
+            .unwrap()
+            .iter()
+            .any(|l| l.contains("allocateMemory") && l.contains("NULL"))
+    );
+
+    // No logger at all: works, and errors are simply not reported.
+    let cb = CallbackFunctions {
+        logger: None,
+        allocate_memory: Some(libc_calloc),
+        free_memory: Some(libc_free),
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let c = unsafe {
+        fmi2Instantiate(
+            c"quiet".as_ptr(),
+            CO_SIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            1,
+        )
+    };
+    assert!(!c.is_null());
+    assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), Status::Error);
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn illegal_call_sequences_are_refused_naming_function_and_state() {
+    let f = Fmu::new("seq");
+    assert_eq!(f.step(0.0, 0.01), Status::Error);
+    let l = f.last_log();
+    assert!(
+        l.contains("fmi2DoStep") && l.contains("Instantiated"),
+        "{l}"
+    );
+    // Now in Error: only diagnostics, state restore, reset and free.
+    assert_eq!(f.setup(0.0, None), Status::Error);
+    assert!(f.last_log().contains("state Error"), "{}", f.last_log());
+    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    f.init();
+    assert_eq!(fmi2ExitInitializationMode(f.c), Status::Error);
+    assert!(f.last_log().contains("StepComplete"));
+}
+
+#[test]
+fn after_an_error_reset_gives_a_fresh_instance() {
+    let f = Fmu::new("reset");
+    f.init();
+    f.run(0.0, 1.0, 0.1);
+    let a = f.rms();
+    assert_eq!(f.step(5.0, 0.1), Status::Error);
+    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    f.init();
+    f.run(0.0, 1.0, 0.1);
+    assert_eq!(f.rms(), a);
+}
+
+#[test]
+fn bad_values_are_refused_naming_the_variable_value_and_reason() {
+    let cases: &[(u32, f64, &str)] = &[
+        (vr::M3, -1.0, "> 0"),
+        (vr::M3, 0.0, "> 0"),
+        (vr::B1, -5.0, "range"),
+        (vr::KT1, f64::NAN, "finite"),
+        (vr::R, 2.0, "range"),
+        (vr::DT, f64::INFINITY, "finite"),
+    ];
+    for &(r, v, why) in cases {
+        let f = Fmu::new("bad");
+        assert_eq!(f.set_real(&[r], &[v]), Status::Error, "vr {r} = {v}");
+        let l = f.last_log();
+        assert!(
+            l.contains("refused") && l.contains(why),
+            "vr {r} = {v}: {l}"
+        );
+    }
+    let f = Fmu::new("enum");
+    assert_eq!(f.set_integer(&[vr::LAYOUT], &[7]), Status::Error);
+    assert!(
+        f.last_log().contains("layout") && f.last_log().contains("S2"),
+        "{}",
+        f.last_log()
+    );
+    let f = Fmu::new("bool");
+    assert_eq!(f.set_boolean(&[vr::TYRE_ONE_SIDED], &[2]), Status::Error);
+    let f = Fmu::new("type");
+    assert_eq!(f.set_real(&[vr::LAYOUT], &[1.0]), Status::Error);
+    assert!(f.last_log().contains("Integer"), "{}", f.last_log());
+    let f = Fmu::new("unknown");
+    assert_eq!(f.set_real(&[9999], &[1.0]), Status::Error);
+    assert!(f.last_log().contains("9999"));
+}
+
+#[test]
+fn a_refused_array_changes_nothing() {
+    let f = Fmu::new("atomic");
+    // c1 valid, then an invalid m3: neither is applied.
+    assert_eq!(
+        f.set_real(&[vr::C1, vr::M3], &[1234.0, -1.0]),
+        Status::Error
+    );
+    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    f.init();
+    assert_eq!(f.get_real(&[vr::C1]).unwrap(), vec![2930.5]);
+}
+
+#[test]
+fn inconsistent_parameters_fail_at_initialization_with_the_reason() {
+    // A heavy body: the static position is beyond the jounce stop.
+    let f = Fmu::new("heavy");
+    assert_eq!(f.set_real(&[vr::M3], &[30000.0]), Status::Ok);
+    assert_eq!(f.setup(0.0, None), Status::Ok);
+    assert_eq!(f.enter(), Status::Ok);
+    assert_eq!(f.exit(), Status::Error);
+    let l = f.last_log();
+    assert!(l.contains("m3") && l.contains("jounce"), "{l}");
+    // Too large a step for the stiffest mode.
+    let f = Fmu::new("dt");
+    assert_eq!(f.set_real(&[vr::DT], &[0.05]), Status::Ok);
+    f.setup(0.0, None);
+    f.enter();
+    assert_eq!(f.exit(), Status::Error);
+    assert!(
+        f.last_log().contains("dt = 0.05") && f.last_log().contains("stable up to dt"),
+        "{}",
+        f.last_log()
+    );
+}
+
+#[test]
+fn fixed_parameters_cannot_change_while_stepping_but_tunables_can() {
+    let f = Fmu::new("tune");
+    f.init();
+    assert_eq!(f.set_real(&[vr::M3], &[9000.0]), Status::Error);
+    assert!(f.last_log().contains("fixed parameter"), "{}", f.last_log());
+    let f = Fmu::new("tune2");
+    f.init();
+    assert_eq!(f.set_real(&[vr::C1, vr::B2], &[5000.0, 100.0]), Status::Ok);
+    assert_eq!(f.get_real(&[vr::C1, vr::B2]).unwrap(), vec![5000.0, 100.0]);
+    assert_eq!(f.set_real(&[vr::RMS_BODY_ACC], &[1.0]), Status::Error);
+    assert!(f.last_log().contains("output"));
+}
+
+#[test]
+fn a_tunable_change_takes_effect_from_that_step_on() {
+    // Reference: c1 changed at t = 2 s. Same run until 2 s, different after.
+    let a = Fmu::new("a");
+    let b = Fmu::new("b");
+    a.init();
+    b.init();
+    a.run(0.0, 2.0, 0.01);
+    b.run(0.0, 2.0, 0.01);
+    let probe = [vr::BODY_ACC, vr::SWS_FRONT, vr::ISD_FORCE_FRONT];
+    assert_eq!(a.get_real(&probe).unwrap(), b.get_real(&probe).unwrap());
+    assert_eq!(b.set_real(&[vr::C1], &[8000.0]), Status::Ok);
+    a.run(2.0, 4.0, 0.01);
+    b.run(2.0, 4.0, 0.01);
+    assert_ne!(a.get_real(&probe).unwrap(), b.get_real(&probe).unwrap());
+    // And equals an instance that had c1 = 8000 restored from a state at 2 s.
+    let c = Fmu::new("c");
+    c.init();
+    c.run(0.0, 2.0, 0.01);
+    c.set_real(&[vr::C1], &[8000.0]);
+    c.run(2.0, 4.0, 0.01);
+    assert_eq!(b.get_real(&probe).unwrap(), c.get_real(&probe).unwrap());
+}
+
+#[test]
+fn fmu_state_restores_exactly_and_serializes() {
+    let f = Fmu::new("state");
+    f.init();
+    f.run(0.0, 3.0, 0.01);
+    let s = f.get_state();
+    f.run(3.0, 6.0, 0.01);
+    let first = f.rms();
+    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    f.run(3.0, 6.0, 0.01);
+    assert_eq!(f.rms(), first, "restored state must continue bit for bit");
+
+    // Serialize, deserialize in another instance, continue: the same numbers.
+    let bytes = f.serialize(s);
+    let g = Fmu::new("other");
+    let t = g.deserialize(&bytes).expect("deserializes");
+    assert_eq!(fmi2SetFMUstate(g.c, t), Status::Ok);
+    g.run(3.0, 6.0, 0.01);
+    assert_eq!(g.rms(), first);
+
+    // Truncated, flipped, foreign bytes: refused with a reason.
+    let h = Fmu::new("h");
+    assert!(h.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    assert!(
+        h.last_log().contains("truncated") || h.last_log().contains("announces"),
+        "{}",
+        h.last_log()
+    );
+    let h = Fmu::new("h2");
+    let mut flipped = bytes.clone();
+    flipped[bytes.len() / 2] ^= 0x10;
+    assert!(h.deserialize(&flipped).is_err());
+    assert!(h.last_log().contains("checksum"), "{}", h.last_log());
+    let h = Fmu::new("h3");
+    assert!(h.deserialize(b"not a state at all, just bytes").is_err());
+    let h = Fmu::new("h4");
+    assert!(h.deserialize(&[]).is_err());
+
+    // A pointer that is not one of ours is refused, not dereferenced.
+    let k = Fmu::new("k");
+    let mut bogus = 0xdead_beef_usize as FmuStatePtr;
+    assert_eq!(fmi2SetFMUstate(k.c, bogus), Status::Error);
+    let k = Fmu::new("k2");
+    assert_eq!(unsafe { fmi2FreeFMUstate(k.c, &mut bogus) }, Status::Error);
+    let mut s = s;
+    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
+    assert!(s.is_null());
+}
+
+#[test]
+fn state_taken_before_a_failing_step_recovers_the_run() {
+    let f = Fmu::new("recover");
+    f.init();
+    f.run(0.0, 1.0, 0.1);
+    let s = f.get_state();
+    assert_eq!(f.step(1.0, -1.0), Status::Error);
+    assert_eq!(
+        f.step(1.0, 0.1),
+        Status::Error,
+        "in Error, DoStep is refused"
+    );
+    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    assert_eq!(f.step(1.0, 0.1), Status::Ok, "{:?}", f.take_log());
+}
+
+#[test]
+fn calls_on_freed_or_bogus_components_are_refused_without_crashing() {
+    let f = Fmu::new("freed");
+    let c = f.c;
+    drop(f);
+    assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), Status::Error);
+    assert_eq!(fmi2Reset(c), Status::Error);
+    unsafe { fmi2FreeInstance(c) };
+    for bogus in [
+        std::ptr::null_mut(),
+        8 as *mut c_void,
+        usize::MAX as *mut c_void,
+    ] {
+        assert_eq!(fmi2Terminate(bogus), Status::Error);
+        unsafe { fmi2FreeInstance(bogus) };
+    }
+}
+
+#[test]
+fn null_arrays_are_refused() {
+    let f = Fmu::new("null");
+    f.init();
+    let mut out = [0.0];
+    assert_eq!(
+        unsafe { fmi2GetReal(f.c, std::ptr::null(), 1, out.as_mut_ptr()) },
+        Status::Error
+    );
+    assert!(f.last_log().contains("vr[]"));
+    let f = Fmu::new("null2");
+    f.init();
+    assert_eq!(
+        unsafe { fmi2GetReal(f.c, [vr::BODY_ACC].as_ptr(), 1, std::ptr::null_mut()) },
+        Status::Error
+    );
+    // nvr = 0 with NULL arrays is fine.
+    let f = Fmu::new("null3");
+    f.init();
+    assert_eq!(
+        unsafe { fmi2GetReal(f.c, std::ptr::null(), 0, std::ptr::null_mut()) },
+        Status::Ok
+    );
+}
+
+#[test]
+fn step_arguments_are_checked() {
+    let f = Fmu::new("args");
+    f.init();
+    assert_eq!(f.step(0.5, 0.1), Status::Error);
+    assert!(
+        f.last_log().contains("currentCommunicationPoint"),
+        "{}",
+        f.last_log()
+    );
+    for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        let g = Fmu::new("h");
+        g.init();
+        assert_eq!(g.step(0.0, h), Status::Error, "h = {h}");
+        assert!(g.last_log().contains("communicationStepSize"));
+    }
+    let g = Fmu::new("stop");
+    assert_eq!(g.setup(0.0, Some(1.0)), Status::Ok);
+    g.enter();
+    g.exit();
+    assert_eq!(g.step(0.0, 2.0), Status::Error);
+    assert!(g.last_log().contains("stopTime"));
+    // Tiny and huge steps are legal.
+    let g = Fmu::new("tiny");
+    g.init();
+    assert_eq!(g.step(0.0, 1e-12), Status::Ok, "{:?}", g.take_log());
+    assert_eq!(
+        g.step(1e-12, 0.005 - 1e-12),
+        Status::Ok,
+        "{:?}",
+        g.take_log()
+    );
+    let g = Fmu::new("huge");
+    g.init();
+    assert_eq!(g.step(0.0, 1e3), Status::Ok, "{:?}", g.take_log());
+}
+
+#[test]
+fn status_queries() {
+    let f = Fmu::new("status");
+    f.init();
+    f.run(0.0, 0.5, 0.1);
+    let mut t = 0.0;
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(f.c, hpis::fmi2::types::LAST_SUCCESSFUL_TIME, &mut t) },
+        Status::Ok
+    );
+    assert!((t - 0.5).abs() < 1e-12);
+    let mut b = 1;
+    assert_eq!(
+        unsafe { fmi2GetBooleanStatus(f.c, hpis::fmi2::types::TERMINATED, &mut b) },
+        Status::Ok
+    );
+    assert_eq!(b, 0);
+    let mut s = Status::Ok;
+    assert_eq!(unsafe { fmi2GetStatus(f.c, 0, &mut s) }, Status::Error);
+    assert!(f.last_log().contains("Pending"));
+    let g = Fmu::new("dd");
+    g.init();
+    assert_eq!(
+        fmi2GetDirectionalDerivative(
+            g.c,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            std::ptr::null_mut()
+        ),
+        Status::Error
+    );
+    assert!(g.last_log().contains("providesDirectionalDerivative"));
+    let g = Fmu::new("cancel");
+    g.init();
+    assert_eq!(fmi2CancelStep(g.c), Status::Error);
+}
+
+#[test]
+fn debug_logging_categories_are_honoured() {
+    let f = Fmu::new("log");
+    let cats = [c"logCalls".as_ptr()];
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) },
+        Status::Ok
+    );
+    f.init();
+    assert!(
+        f.take_log()
+            .iter()
+            .any(|l| l.contains("fmi2ExitInitializationMode()"))
+    );
+    let bad = [c"logNoSuchThing".as_ptr()];
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, 1, 1, bad.as_ptr()) },
+        Status::Error
+    );
+    assert!(f.last_log().contains("logNoSuchThing") && f.last_log().contains("logEvents"));
+    // Off: no call logging.
+    let g = Fmu::new("quiet");
+    g.init();
+    g.run(0.0, 0.1, 0.01);
+    assert!(g.take_log().is_empty());
+}
+
+#[test]
+fn strings_and_constants() {
+    let f = Fmu::new("str");
+    f.init();
+    let mut p: *const c_char = std::ptr::null();
+    assert_eq!(
+        unsafe { fmi2GetString(f.c, [vr::MODEL_VERSION].as_ptr(), 1, &mut p) },
+        Status::Ok
+    );
+    assert_eq!(
+        unsafe { CStr::from_ptr(p) }.to_str().unwrap(),
+        env!("CARGO_PKG_VERSION")
+    );
+    let v = [c"9".as_ptr()];
+    assert_eq!(
+        unsafe { fmi2SetString(f.c, [vr::MODEL_VERSION].as_ptr(), 1, v.as_ptr()) },
+        Status::Error
+    );
+    assert!(f.last_log().contains("cannot be set"), "{}", f.last_log());
+}
+
+#[test]
+fn instances_on_threads_agree_with_sequential_runs() {
+    let run = |seed: i32| {
+        let f = Fmu::new("thread");
+        f.set_integer(&[vr::SEED], &[seed]);
+        f.init();
+        f.run(0.0, 5.0, 0.05);
+        f.rms()
+    };
+    let sequential: Vec<Vec<f64>> = (1..=4).map(run).collect();
+    let parallel: Vec<Vec<f64>> = std::thread::scope(|s| {
+        (1..=4)
+            .map(|k| s.spawn(move || run(k)))
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert_eq!(sequential, parallel);
+    assert_ne!(sequential[0], sequential[1], "seeds give different roads");
+}
+
+/// The accuracy promise for communication steps: over a 60 s class-B run the RMS
+/// outputs with 1 ms and 100 ms communication steps differ by less than 0.5 %.
+#[test]
+fn rms_does_not_depend_on_the_communication_step() {
+    let run = |h: f64| {
+        let f = Fmu::new("comm");
+        f.init();
+        assert_eq!(f.run(0.0, 60.0, h), Status::Ok);
+        f.rms()
+    };
+    let (fine, coarse, odd) = (run(0.001), run(0.1), run(0.0173));
+    let d = max_rel(&fine, &coarse);
+    assert!(d < 0.005, "1 ms vs 100 ms: {d}");
+    // 100 ms is a multiple of dt: the same grid, the same numbers to round-off.
+    assert!(max_rel(&run(0.01), &coarse) < 1e-12);
+    assert!(max_rel(&odd, &coarse) < 0.005);
+}
+
+#[test]
+fn internal_step_refinement_changes_rms_by_less_than_half_a_percent() {
+    let run = |dt: f64| {
+        let f = Fmu::new("dt");
+        f.set_real(&[vr::DT], &[dt]);
+        f.init();
+        assert_eq!(f.run(0.0, 60.0, 0.1), Status::Ok);
+        f.rms()
+    };
+    let coarse = run(0.005);
+    let fine = run(0.0005);
+    let d = max_rel(&coarse, &fine);
+    assert!(d < 0.005, "dt 5 ms vs 0.5 ms: {d} ({coarse:?} vs {fine:?})");
+    let _ = RMS;
+}
