@@ -1,0 +1,66 @@
+"""Shared fixtures: the built .fmu (from $HPIS_FMU, as `cargo xtask test` sets it, or built
+here with `cargo xtask fmu`), its model description, and helpers to run it in fmpy."""
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+RMS_NAMES = ["rms_body_acc", "rms_pitch_acc", "rms_sws_front", "rms_sws_rear", "rms_dtl_front", "rms_dtl_rear"]
+
+
+@pytest.fixture(scope="session")
+def fmu_path() -> str:
+    path = os.environ.get("HPIS_FMU")
+    if not path:
+        out = subprocess.run(["cargo", "xtask", "fmu"], cwd=ROOT, check=True, capture_output=True, text=True)
+        path = out.stdout.strip().splitlines()[-1]
+    assert pathlib.Path(path).is_file(), f"no FMU at {path}"
+    return path
+
+
+@pytest.fixture(scope="session")
+def model_description(fmu_path):
+    from fmpy import read_model_description
+
+    return read_model_description(fmu_path)
+
+
+def enum_values(md) -> dict:
+    """name -> {item -> value} for every Enumeration variable."""
+    out = {}
+    for v in md.modelVariables:
+        if v.type == "Enumeration":
+            out[v.name] = {item.name: int(item.value) for item in v.declaredType.items}
+    return out
+
+
+def start_values(md, values: dict) -> dict:
+    """Turns enumeration item names into their values, for fmpy's start_values."""
+    enums = enum_values(md)
+    return {k: (enums[k][v] if k in enums and isinstance(v, str) else v) for k, v in values.items()}
+
+
+def simulate(fmu_path, md, values=None, stop=20.0, step=0.01, output=None, **kw):
+    from fmpy import simulate_fmu
+
+    return simulate_fmu(
+        fmu_path,
+        start_values=start_values(md, values or {}),
+        stop_time=stop,
+        output_interval=step,
+        output=output or RMS_NAMES,
+        **kw,
+    )
+
+
+def final_rms(result):
+    import numpy as np
+
+    return np.array([result[n][-1] for n in RMS_NAMES])
