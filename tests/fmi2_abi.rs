@@ -580,3 +580,121 @@ fn internal_step_refinement_changes_rms_by_less_than_half_a_percent() {
     assert!(d < 0.005, "dt 5 ms vs 0.5 ms: {d} ({coarse:?} vs {fine:?})");
     let _ = RMS;
 }
+
+#[test]
+fn stops_and_lift_offs_are_counted_and_logged_as_events() {
+    let f = Fmu::new("events");
+    let cats = [c"logEvents".as_ptr()];
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) },
+        Status::Ok
+    );
+    f.set_integer(&[vr::ROAD_SOURCE], &[2]);
+    f.init();
+    f.run(0.0, 0.5, 0.01);
+    assert_eq!(
+        f.get_integer(&[vr::STOP_ENGAGEMENTS, vr::TYRE_LIFTOFFS])
+            .unwrap(),
+        vec![0, 0]
+    );
+    // A 15 cm step up under the front wheel: the strut hits its jounce stop. Then the road
+    // drops back: the wheel leaves it.
+    assert_eq!(f.set_real(&[vr::ZR_FRONT], &[0.15]), Status::Ok);
+    assert_eq!(f.run(0.5, 2.0, 0.01), Status::Ok, "{:?}", f.take_log());
+    assert_eq!(f.set_real(&[vr::ZR_FRONT], &[0.0]), Status::Ok);
+    assert_eq!(f.run(2.0, 3.0, 0.01), Status::Ok, "{:?}", f.take_log());
+    let counts = f
+        .get_integer(&[vr::STOP_ENGAGEMENTS, vr::TYRE_LIFTOFFS])
+        .unwrap();
+    assert!(counts[0] >= 1 && counts[1] >= 1, "{counts:?}");
+    let log = f.take_log();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("logEvents") && l.contains("front strut reached its jounce stop")),
+        "{log:?}"
+    );
+    assert!(log.iter().any(|l| l.contains("lifted off")), "{log:?}");
+}
+
+#[test]
+fn a_strut_driven_into_its_gas_singularity_stops_with_an_error_and_a_state_to_go_back_to() {
+    // No stops and no damping: nothing keeps the strut from its singularity but the gas.
+    let f = Fmu::new("singular");
+    f.set_integer(&[vr::ROAD_SOURCE, vr::LAYOUT], &[2, 1]);
+    f.set_real(&[vr::K_STOP, vr::C_STOP, vr::CP], &[0.0, 0.0, 0.0]);
+    f.init();
+    f.run(0.0, 0.5, 0.01);
+    let before = f.get_state();
+    f.set_real(&[vr::ZR_FRONT], &[0.6]);
+    assert_eq!(f.run(0.5, 2.0, 0.01), Status::Error);
+    let l = f.last_log();
+    assert!(
+        l.contains("front strut") && l.contains("gas volume ratio") && l.contains("gas_volume_min"),
+        "{l}"
+    );
+    // Diagnostics still work, and the state taken before the failing step restores.
+    assert!(f.get_real(&[vr::SWS_FRONT]).is_ok());
+    assert_eq!(fmi2SetFMUstate(f.c, before), Status::Ok);
+    assert_eq!(f.run(0.5, 1.0, 0.01), Status::Ok, "{:?}", f.take_log());
+}
+
+#[test]
+fn input_derivatives_ramp_the_road_within_a_step() {
+    // A ramp given by value + slope at 0.1 s steps must match the same ramp fed by value at
+    // 1 ms steps (to the ramp's discretisation), and beat holding the value.
+    let ramp = |t: f64| 0.02 * t;
+    let run = |h: f64, slopes: bool| {
+        let f = Fmu::new("ramp");
+        f.set_integer(&[vr::ROAD_SOURCE], &[2]);
+        f.init();
+        let n = (2.0 / h).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * h;
+            f.set_real(&[vr::ZR_FRONT, vr::ZR_REAR], &[ramp(t), ramp(t)]);
+            if slopes {
+                let order = [1, 1];
+                let v = [0.02, 0.02];
+                let r = unsafe {
+                    fmi2SetRealInputDerivatives(
+                        f.c,
+                        [vr::ZR_FRONT, vr::ZR_REAR].as_ptr(),
+                        2,
+                        order.as_ptr(),
+                        v.as_ptr(),
+                    )
+                };
+                assert_eq!(r, Status::Ok, "{:?}", f.take_log());
+            }
+            assert_eq!(f.step(t, h), Status::Ok);
+        }
+        f.get_real(&[vr::SWS_FRONT, vr::BODY_HEAVE]).unwrap()
+    };
+    let fine = run(0.001, false);
+    let ramped = run(0.1, true);
+    let held = run(0.1, false);
+    let err = |a: &[f64]| (a[1] - fine[1]).abs();
+    assert!(
+        err(&ramped) < 1e-3 * fine[1].abs(),
+        "{ramped:?} vs {fine:?}"
+    );
+    assert!(
+        err(&ramped) * 20.0 < err(&held),
+        "ramped {} held {}",
+        err(&ramped),
+        err(&held)
+    );
+    // Order 2 is refused: the FMU interpolates linearly.
+    let f = Fmu::new("order");
+    f.init();
+    let r = unsafe {
+        fmi2SetRealInputDerivatives(
+            f.c,
+            [vr::ZR_FRONT].as_ptr(),
+            1,
+            [2].as_ptr(),
+            [1.0].as_ptr(),
+        )
+    };
+    assert_eq!(r, Status::Error);
+    assert!(f.last_log().contains("order 2"));
+}
