@@ -6,10 +6,9 @@
 //! branch forces `u = [u1, u2]`.
 
 use super::road::RoadSample;
-use super::strut::{NearSingular, Strut, orifice_cp};
+use super::strut::{NearSingular, PowNegR, Strut, orifice_cp};
 use super::types::{Layout, Params};
 use nalgebra::{Matrix2x4, Matrix4, SMatrix, Vector4};
-use serde::{Deserialize, Serialize};
 
 /// Length of the state vector `[q(4), q'(4), u(2)]`.
 pub const NY: usize = 10;
@@ -45,7 +44,7 @@ pub struct Forces {
 }
 
 /// The half-car's constants, derived from validated parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Vehicle {
     pub layout: Layout,
     pub a: f64,
@@ -91,6 +90,7 @@ impl Vehicle {
             f0: p.A1 * p.P0,
             kappa_h: p.A1 / (p.A2 * p.H0),
             r: p.r,
+            pow: PowNegR::new(p.r),
             cp,
             ratio_min: p.gas_volume_min,
             x_jounce: p.x_jounce,

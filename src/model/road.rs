@@ -157,9 +157,11 @@ impl Profile {
     /// samples. Samples older than the ring's window must not be asked for (debug-checked).
     #[inline]
     pub fn at(&mut self, p: f64) -> (f64, f64) {
-        let i = p.floor();
-        let frac = p - i;
-        let i = i as u64;
+        debug_assert!(p >= 0.0, "road position {p}");
+        // Truncation is floor for p >= 0, and a single instruction (floor is a libm call on
+        // baseline x86-64).
+        let i = p as u64;
+        let frac = p - i as f64;
         self.ensure(i + 1);
         debug_assert!(
             i + self.ring.len() as u64 >= self.generated,
@@ -246,41 +248,34 @@ impl InternalRoad {
     }
 
     /// Integrals of the road over the step `[t0, t1]`, exact for the piecewise-linear
-    /// profiles: on every piece between consecutive knots of either wheel both roads are
-    /// linear, and two-point Gauss-Legendre is exact for the (at most cubic) integrands.
+    /// profiles: between consecutive knots of either wheel both roads are linear, and Simpson's
+    /// rule on each such piece is exact for the (at most cubic) integrands. `z0` are the
+    /// heights at `t0`.
     #[inline]
-    pub fn integrals(&mut self, t0: f64, t1: f64) -> RoadIntegrals {
-        const G: f64 = 0.577_350_269_189_625_8; // 1/sqrt(3)
+    pub fn integrals(&mut self, t0: f64, t1: f64, z0: [f64; 2]) -> RoadIntegrals {
         let h = t1 - t0;
         let mut out = RoadIntegrals::default();
         if self.rate * h < 1e-9 {
             // Standing still (or a vanishing step): the road does not change over it.
-            let z = self.at(t0).zr;
-            out.add_constant(z, h);
+            out.add_constant(z0, h);
             return out;
         }
         let pf0 = self.p0 + self.rate * (t0 - self.t_start);
         let pf1 = self.p0 + self.rate * (t1 - self.t_start);
         // The rear wheel's knots sit at front positions k + shift.
         let shift = match self.track {
-            RearTrack::Delayed => self.delay - self.delay.floor(),
+            RearTrack::Delayed => self.delay - (self.delay as u64) as f64,
             _ => 0.0,
         };
         let inv_rate = 1.0 / self.rate;
-        let mut pa = pf0;
+        let (mut pa, mut za) = (pf0, z0);
         while pa < pf1 {
-            let next_front = pa.floor() + 1.0;
-            let next_rear = (pa - shift).floor() + 1.0 + shift;
+            let next_front = (pa as u64 + 1) as f64;
+            let next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
             let pb = next_front.min(next_rear).min(pf1);
-            let (half, mid) = (0.5 * (pb - pa), 0.5 * (pa + pb));
-            if half > 0.0 {
-                for g in [-G, G] {
-                    let p = mid + g * half;
-                    let z = self.heights_at(p);
-                    out.add_point(z, (p - pf0) * inv_rate, half * inv_rate);
-                }
-            }
-            pa = pb;
+            let zb = self.heights_at(pb);
+            out.add_piece((pa - pf0) * inv_rate, (pb - pf0) * inv_rate, za, zb);
+            (pa, za) = (pb, zb);
         }
         out
     }
@@ -367,7 +362,7 @@ impl Road {
         let h = t1 - t0;
         let end = self.at(t1);
         let integrals = match self {
-            Road::Internal(road) => road.integrals(t0, t1),
+            Road::Internal(road) => road.integrals(t0, t1, r0.zr),
             Road::External(_) => RoadIntegrals::linear(r0.zr, end.zr, h),
         };
         let mut stages = [RoadSample::default(); 3];
@@ -415,35 +410,33 @@ pub struct RoadIntegrals {
 }
 
 impl RoadIntegrals {
+    /// Simpson's rule over `[ta, tb]` for both roads linear from `za` to `zb`.
     #[inline(always)]
-    fn add_point(&mut self, z: [f64; 2], tau: f64, weight: f64) {
-        for w in 0..2 {
-            let zw = z[w] * weight;
-            self.i[w][0] += zw;
-            self.i[w][1] += zw * tau;
-            self.i[w][2] += zw * tau * tau;
+    fn add_piece(&mut self, ta: f64, tb: f64, za: [f64; 2], zb: [f64; 2]) {
+        let w = (tb - ta) / 6.0;
+        let tm = 0.5 * (ta + tb);
+        let zm = [0.5 * (za[0] + zb[0]), 0.5 * (za[1] + zb[1])];
+        for (tau, z, k) in [(ta, za, w), (tm, zm, 4.0 * w), (tb, zb, w)] {
+            for v in 0..2 {
+                let zw = z[v] * k;
+                self.i[v][0] += zw;
+                self.i[v][1] += zw * tau;
+                self.i[v][2] += zw * tau * tau;
+            }
+            self.q[0] += z[0] * z[0] * k;
+            self.q[1] += z[1] * z[1] * k;
+            self.q[2] += z[0] * z[1] * k;
         }
-        self.q[0] += z[0] * z[0] * weight;
-        self.q[1] += z[1] * z[1] * weight;
-        self.q[2] += z[0] * z[1] * weight;
     }
 
     fn add_constant(&mut self, z: [f64; 2], h: f64) {
-        for w in 0..2 {
-            self.i[w] = [z[w] * h, z[w] * h * h / 2.0, z[w] * h * h * h / 3.0];
-        }
-        self.q = [z[0] * z[0] * h, z[1] * z[1] * h, z[0] * z[1] * h];
+        self.add_piece(0.0, h, z, z);
     }
 
     /// For a road linear over the step from `z0` to `z1`.
     pub fn linear(z0: [f64; 2], z1: [f64; 2], h: f64) -> RoadIntegrals {
-        const G: f64 = 0.577_350_269_189_625_8;
         let mut out = RoadIntegrals::default();
-        for g in [-G, G] {
-            let f = 0.5 * (1.0 + g);
-            let z = [z0[0] + f * (z1[0] - z0[0]), z0[1] + f * (z1[1] - z0[1])];
-            out.add_point(z, f * h, 0.5 * h);
-        }
+        out.add_piece(0.0, h, z0, z1);
         out
     }
 

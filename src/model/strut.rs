@@ -1,10 +1,58 @@
 //! The hydro-pneumatic strut (MODEL.md section 2): polytropic gas spring, turbulent-orifice
 //! damping and the jounce/rebound stops. Forces are compressive-positive, `x` is compression.
 
-use serde::{Deserialize, Serialize};
+/// Cells of the power table over the gas volume ratios a strut sees between its stops.
+const CELLS: usize = 256;
+const W_LO: f64 = 0.75;
+const W_HI: f64 = 1.25;
+
+/// `w^(-r)`, the gas law's power, fast and exact to round-off: on `[0.75, 1.25)` (every ratio
+/// between the default stops) as `c^(-r) * (1 + d)^(-r)` with `c` the nearest of 256 cell
+/// centres (tabulated with `powf`) and `d = w/c - 1`, `|d| <= 1.3e-3`, whose degree-5 Taylor
+/// polynomial is exact to ~1e-17; elsewhere as `exp(-r ln w)`. Two libm calls per evaluation
+/// are most of the right-hand side's cost otherwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PowNegR {
+    r: f64,
+    centre_pow: [f64; CELLS],
+    inv_centre: [f64; CELLS],
+    /// Binomial coefficients `C(-r, k)`, k = 0..=5.
+    taylor: [f64; 6],
+}
+
+impl PowNegR {
+    pub fn new(r: f64) -> Self {
+        let width = (W_HI - W_LO) / CELLS as f64;
+        let centre = |i: usize| W_LO + (i as f64 + 0.5) * width;
+        let mut taylor = [1.0; 6];
+        for k in 1..6 {
+            taylor[k] = taylor[k - 1] * (-r - (k - 1) as f64) / k as f64;
+        }
+        PowNegR {
+            r,
+            centre_pow: std::array::from_fn(|i| centre(i).powf(-r)),
+            inv_centre: std::array::from_fn(|i| 1.0 / centre(i)),
+            taylor,
+        }
+    }
+
+    #[inline(always)]
+    pub fn eval(&self, w: f64) -> f64 {
+        if (W_LO..W_HI).contains(&w) {
+            let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as usize;
+            let d = w * self.inv_centre[i] - 1.0;
+            let c = &self.taylor;
+            let d2 = d * d;
+            let q = (c[0] + c[1] * d) + d2 * ((c[2] + c[3] * d) + d2 * (c[4] + c[5] * d));
+            self.centre_pow[i] * q
+        } else {
+            (-self.r * w.ln()).exp()
+        }
+    }
+}
 
 /// Constants of one strut, derived once from the parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Strut {
     /// `A1*P0`: the gas force at `x = 0`.
     pub f0: f64,
@@ -12,6 +60,7 @@ pub struct Strut {
     pub kappa_h: f64,
     /// Polytropic exponent.
     pub r: f64,
+    pub pow: PowNegR,
     /// Orifice coefficient in use (0 when the ISD damper replaces the orifice).
     pub cp: f64,
     /// Smallest gas volume ratio the gas law may be evaluated at.
@@ -36,15 +85,13 @@ impl Strut {
     }
 
     /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law.
-    ///
-    /// `w^(-r)` as `exp(-r*ln w)`: the same value as `powf` to ~1e-15 and much cheaper.
     #[inline(always)]
     pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
         let w = self.volume_ratio(x);
         if w.is_nan() || w < self.ratio_min {
             return Err(NearSingular { ratio: w });
         }
-        Ok(self.f0 * (-self.r * w.ln()).exp())
+        Ok(self.f0 * self.pow.eval(w))
     }
 
     /// `dF_gas/dx = A1*P0*kappa*r/H0 * w^(-r-1)`.
@@ -102,6 +149,7 @@ mod tests {
             f0: 5.8e-3 * 9.04e6,
             kappa_h: (5.8e-3 / 13.2e-3) / 0.237,
             r: 1.2,
+            pow: PowNegR::new(1.2),
             cp: 5000.0,
             ratio_min: 0.1,
             x_jounce: 0.12,
@@ -131,6 +179,19 @@ mod tests {
             let exact = s.f0 * (1.0 - s.kappa_h * x).powf(-s.r);
             let got = s.gas_force(x).unwrap();
             assert!((got / exact - 1.0).abs() < 1e-14, "x = {x}");
+        }
+    }
+
+    #[test]
+    fn fast_power_is_powf_to_round_off() {
+        for r in [1.0, 1.2, 1.4, 1.67] {
+            let p = PowNegR::new(r);
+            let mut worst: f64 = 0.0;
+            for k in 0..=100_000 {
+                let w = 0.2 + 1.6 * k as f64 / 100_000.0;
+                worst = worst.max((p.eval(w) / w.powf(-r) - 1.0).abs());
+            }
+            assert!(worst < 1e-15, "r = {r}: {worst}");
         }
     }
 
