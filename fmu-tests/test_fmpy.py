@@ -211,3 +211,13 @@ def test_internal_step_refinement(fmu_path, model_description):
     coarse = final_rms(simulate(fmu_path, model_description, stop=60.0, step=0.1))
     fine = final_rms(simulate(fmu_path, model_description, {"dt": 0.0005}, stop=60.0, step=0.1))
     assert np.max(np.abs(coarse / fine - 1)) < 0.005
+
+
+def test_documentation_covers_every_variable_and_the_assumptions(fmu_path, model_description):
+    with zipfile.ZipFile(fmu_path) as z:
+        html = z.read("documentation/index.html").decode()
+    for v in model_description.modelVariables:
+        assert f"<code>{v.name}</code>" in html, v.name
+    assert model_description.guid in html
+    for phrase in ("Coordinates and signs", "assumed", "ISO-exact", "Cp_from_orifice", "static equilibrium"):
+        assert phrase in html, phrase

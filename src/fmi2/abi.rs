@@ -804,3 +804,40 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         i.error(F, &format!("status kind {kind} refused: fmi2PendingStatus is only defined while a step is pending, which never happens here"))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::types::CallbackFunctions;
+
+    unsafe extern "C" fn calloc_(n: usize, s: usize) -> *mut c_void {
+        unsafe { libc::calloc(n, s) }
+    }
+    unsafe extern "C" fn free_(p: *mut c_void) {
+        unsafe { libc::free(p) }
+    }
+
+    #[test]
+    fn a_panic_inside_a_call_becomes_fatal_and_never_unwinds_into_the_master() {
+        let cb = CallbackFunctions {
+            logger: None,
+            allocate_memory: Some(calloc_),
+            free_memory: Some(free_),
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        };
+        let guid = std::ffi::CString::new(M::GUID).unwrap();
+        let c = unsafe { fmi2Instantiate(c"p".as_ptr(), CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) };
+        assert!(!c.is_null());
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let s = with(c, "fmi2Test", |_| panic!("deliberate"));
+        std::panic::set_hook(prev);
+        assert_eq!(s, Status::Fatal);
+        // Fatal: everything but fmi2FreeInstance is refused.
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Status::Error);
+        assert_eq!(fmi2Reset(c), Status::Error);
+        unsafe { fmi2FreeInstance(c) };
+        assert_eq!(fmi2Reset(c), Status::Error, "freed");
+    }
+}

@@ -1,0 +1,384 @@
+//! [`anneal`]: the search loop. Chains advance in lock-step rounds:
+//! every active chain proposes one point from its own random stream, the
+//! round's points are evaluated as one batch (in parallel), then each
+//! chain decides on its point in chain order. Nothing in a decision depends
+//! on which worker evaluated what, or on when, so the search is the same
+//! for any number of threads.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::adaptive::{next_temperature, target_acceptance};
+use super::chain::Chain;
+use super::config::{AnnealConfig, ConfigError};
+use super::evaluation::Evaluation;
+use super::ledger::{Ledger, Looked};
+use super::memory::{EliteArchive, EvaluationStore, NoStore, StoreError};
+use super::polish::Compass;
+use super::pool::{BatchError, BatchEvaluator, FnWorker, WorkerFailure, WorkerPool};
+use super::result::{AnnealResult, BestPoint, HistoryRecord, Phase, StopReason};
+use super::space::SearchBox;
+use super::starts::start_points;
+
+/// Why a search did not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum AnnealError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("interrupted after {evaluations} evaluations")]
+    Interrupted { evaluations: usize },
+    #[error("evaluation aborted the search: {0}")]
+    Worker(WorkerFailure),
+    #[error("cannot store an evaluation: {0}")]
+    Store(StoreError),
+}
+
+impl From<BatchError> for AnnealError {
+    fn from(e: BatchError) -> AnnealError {
+        match e {
+            // The ledger fills in the count.
+            BatchError::Interrupted => AnnealError::Interrupted { evaluations: 0 },
+            BatchError::Worker(w) => AnnealError::Worker(w),
+            BatchError::Store(s) => AnnealError::Store(s),
+        }
+    }
+}
+
+impl From<StoreError> for AnnealError {
+    fn from(e: StoreError) -> AnnealError {
+        AnnealError::Store(e)
+    }
+}
+
+/// Progress after each round.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub phase: Phase,
+    pub evaluations: usize,
+    pub budget: usize,
+    pub best_f: f64,
+}
+
+/// How a caller watches and stops a search.
+#[derive(Clone, Copy)]
+pub struct RunControl<'a> {
+    /// Set it (e.g. from a Ctrl-C handler) to stop after the evaluations
+    /// in flight; the search then returns [`AnnealError::Interrupted`].
+    pub stop: &'a AtomicBool,
+    pub progress: Option<&'a dyn Fn(&Progress)>,
+}
+
+struct Search<'a, 's> {
+    space: &'s SearchBox,
+    config: &'s AnnealConfig,
+    ledger: Ledger<'a>,
+    elite: Option<EliteArchive>,
+    best: Option<BestPoint>,
+    history: Vec<HistoryRecord>,
+    /// Charged lookups booked so far.
+    charged: usize,
+    progress: Option<&'a dyn Fn(&Progress)>,
+}
+
+impl Search<'_, '_> {
+    fn lookup(&mut self, points: &[Vec<f64>], limit: usize) -> Result<Vec<Looked>, AnnealError> {
+        self.ledger.lookup(points, limit).map_err(|e| match e {
+            AnnealError::Interrupted { .. } => AnnealError::Interrupted {
+                evaluations: self.ledger.counts.evaluations,
+            },
+            other => other,
+        })
+    }
+
+    fn best_f(&self) -> f64 {
+        self.best.as_ref().map_or(f64::INFINITY, |b| b.f)
+    }
+
+    /// Book one answered lookup.
+    fn note(
+        &mut self,
+        phase: Phase,
+        chain: usize,
+        temperature: Option<f64>,
+        x: &[f64],
+        looked: &Looked,
+        current_f: f64,
+    ) {
+        let e: &Evaluation = &looked.evaluation;
+        let lookup = self.history.len() + 1;
+        if !looked.cached {
+            self.charged += 1;
+        }
+        if e.f < self.best_f() {
+            self.best = Some(BestPoint {
+                x: x.to_vec(),
+                f: e.f,
+                terms: e.terms.clone(),
+                lookup,
+            });
+        }
+        if let Some(elite) = &mut self.elite {
+            elite.offer(self.space, x, e.f);
+        }
+        self.history.push(HistoryRecord {
+            lookup,
+            evaluations: self.charged,
+            phase,
+            chain,
+            temperature,
+            candidate_f: e.f,
+            current_f,
+            best_f: self.best_f(),
+            cached: looked.cached,
+        });
+    }
+
+    fn report(&self, phase: Phase) {
+        if let Some(p) = self.progress {
+            p(&Progress {
+                phase,
+                evaluations: self.ledger.counts.evaluations,
+                budget: self.config.budget,
+                best_f: self.best_f(),
+            });
+        }
+    }
+}
+
+/// Minimise the objective evaluated by `evaluator` over `space`.
+/// Evaluations are taken from `store` when it has them and recorded in it
+/// as soon as they are computed.
+pub fn anneal(
+    space: &SearchBox,
+    config: &AnnealConfig,
+    evaluator: &mut dyn BatchEvaluator,
+    store: &mut dyn EvaluationStore,
+    control: RunControl<'_>,
+) -> Result<AnnealResult, AnnealError> {
+    config.validate(space)?;
+    let memory = config.improvements.memory;
+    let mut search = Search {
+        space,
+        config,
+        ledger: Ledger::new(memory, store, evaluator, control.stop),
+        elite: memory.then(|| EliteArchive::new(config.elite.size, config.elite.separation)),
+        best: None,
+        history: Vec::new(),
+        charged: 0,
+        progress: control.progress,
+    };
+    let stop = control.stop;
+    let interrupted = |s: &Search| AnnealError::Interrupted {
+        evaluations: s.ledger.counts.evaluations,
+    };
+
+    let mut chains: Vec<Chain> = start_points(space, config)
+        .into_iter()
+        .enumerate()
+        .map(|(i, x)| Chain::new(i, x, config))
+        .collect();
+    let starts_charged = chains.len().min(config.budget);
+    let anneal_limit = config.budget - config.polish_reserve().min(config.budget - starts_charged);
+
+    // Round 0: the start points.
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&search));
+    }
+    let mut temperature = config.initial_temperature;
+    let points: Vec<Vec<f64>> = chains.iter().map(|c| c.start_point().to_vec()).collect();
+    let answers = search.lookup(&points, anneal_limit)?;
+    for (chain, looked) in chains.iter_mut().zip(&answers) {
+        chain.set_start_value(looked.evaluation.f);
+        let (i, f) = (chain.index, chain.f);
+        search.note(Phase::Start, i, Some(temperature), &points[i], looked, f);
+    }
+    search.report(Phase::Start);
+
+    // Annealing rounds; a stage is `chain_length` rounds.
+    let (mut stages, mut rounds_in_stage) = (0usize, 0usize);
+    let (mut stage_proposed, mut stage_accepted) = (0usize, 0usize);
+    let anneal_stop = loop {
+        if stop.load(Ordering::SeqCst) {
+            return Err(interrupted(&search));
+        }
+        if temperature < config.min_temperature {
+            break StopReason::MinTemperature;
+        }
+        let active: Vec<usize> = (0..chains.len()).filter(|&c| chains[c].started).collect();
+        if active.is_empty() || search.ledger.counts.evaluations >= anneal_limit {
+            break StopReason::Budget;
+        }
+        let points: Vec<Vec<f64>> = active
+            .iter()
+            .map(|&c| chains[c].propose(space, config.step_size, config.neighbourhood))
+            .collect();
+        let answers = search.lookup(&points, anneal_limit)?;
+        let cut = answers.len() < active.len();
+        for (k, looked) in answers.iter().enumerate() {
+            let chain = &mut chains[active[k]];
+            let accepted = chain.decide(points[k].clone(), looked.evaluation.f, temperature);
+            stage_proposed += 1;
+            stage_accepted += usize::from(accepted);
+            let f = chain.f;
+            search.note(
+                Phase::Anneal,
+                active[k],
+                Some(temperature),
+                &points[k],
+                looked,
+                f,
+            );
+        }
+        search.report(Phase::Anneal);
+        if cut {
+            break StopReason::Budget;
+        }
+        rounds_in_stage += 1;
+        if rounds_in_stage == config.chain_length {
+            let progress = search.ledger.counts.evaluations as f64 / anneal_limit.max(1) as f64;
+            let target =
+                target_acceptance(progress, config.initial_acceptance, config.final_acceptance);
+            temperature = next_temperature(
+                temperature,
+                config.cooling_factor,
+                stage_accepted,
+                stage_proposed,
+                target,
+                config.improvements.adaptive,
+            );
+            stages += 1;
+            (rounds_in_stage, stage_proposed, stage_accepted) = (0, 0, 0);
+        }
+    };
+
+    let (polish, polish_stop) = if config.improvements.local_search {
+        polish(&mut search, stop)?
+    } else {
+        (Vec::new(), StopReason::Skipped)
+    };
+
+    Ok(AnnealResult {
+        best: search.best.clone(),
+        counts: search.ledger.counts,
+        anneal_stop,
+        polish_stop,
+        final_temperature: temperature,
+        stages,
+        chains: chains.iter().map(Chain::summary).collect(),
+        polish: polish.iter().map(Compass::summary).collect(),
+        elite: search
+            .elite
+            .as_ref()
+            .map(EliteArchive::points)
+            .unwrap_or_default(),
+        config: config.clone(),
+        history: search.history,
+        session: search.ledger.session,
+    })
+}
+
+/// The local-search phase: compass searches from the best elite points
+/// (or from the best point without memory), polled together each round.
+fn polish(
+    search: &mut Search<'_, '_>,
+    stop: &AtomicBool,
+) -> Result<(Vec<Compass>, StopReason), AnnealError> {
+    let config = search.config;
+    let space = search.space;
+    let seeds: Vec<(Vec<f64>, f64)> = match &search.elite {
+        Some(elite) => elite
+            .points()
+            .into_iter()
+            .take(config.polish.points)
+            .map(|p| (p.x, p.f))
+            .collect(),
+        None => search.best.iter().map(|b| (b.x.clone(), b.f)).collect(),
+    };
+    let mut searches: Vec<Compass> = seeds
+        .into_iter()
+        .map(|(x, f)| Compass::new(x, f, config.polish.initial_step))
+        .collect();
+    let reason = loop {
+        if stop.load(Ordering::SeqCst) {
+            return Err(AnnealError::Interrupted {
+                evaluations: search.ledger.counts.evaluations,
+            });
+        }
+        let mut polls: Vec<(usize, Vec<Vec<f64>>)> = Vec::new();
+        for (i, s) in searches.iter_mut().enumerate() {
+            if s.converged {
+                continue;
+            }
+            let stencil = s.stencil(space);
+            if stencil.is_empty() {
+                s.converged = true;
+            } else {
+                polls.push((i, stencil));
+            }
+        }
+        if polls.is_empty() {
+            break StopReason::Converged;
+        }
+        if search.ledger.counts.evaluations >= config.budget {
+            break StopReason::Budget;
+        }
+        let points: Vec<Vec<f64>> = polls.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
+        let answers = search.lookup(&points, config.budget)?;
+        let cut = answers.len() < points.len();
+        let mut offset = 0;
+        for (i, stencil) in &polls {
+            let got = answers.len().saturating_sub(offset).min(stencil.len());
+            let mine = &answers[offset..offset + got];
+            let values: Vec<f64> = mine.iter().map(|l| l.evaluation.f).collect();
+            let s = &mut searches[*i];
+            if got > 0 {
+                s.update(
+                    stencil,
+                    &values,
+                    got == stencil.len(),
+                    config.polish.min_step,
+                );
+            }
+            let current = s.f;
+            for (k, looked) in mine.iter().enumerate() {
+                search.note(Phase::Polish, *i, None, &stencil[k], looked, current);
+            }
+            offset += stencil.len();
+            if got < stencil.len() {
+                break;
+            }
+        }
+        search.report(Phase::Polish);
+        if cut {
+            break StopReason::Budget;
+        }
+    };
+    Ok((searches, reason))
+}
+
+/// Minimise a plain function over `space` with `threads` workers (one if
+/// parallel evaluation is switched off), keeping nothing on disk.
+pub fn minimize<F: Fn(&[f64]) -> f64 + Sync>(
+    f: &F,
+    space: &SearchBox,
+    config: &AnnealConfig,
+    threads: usize,
+) -> Result<AnnealResult, AnnealError> {
+    let n = if config.improvements.parallel {
+        threads.max(1)
+    } else {
+        1
+    };
+    let mut pool =
+        WorkerPool::new((0..n).map(|_| FnWorker(f)).collect()).map_err(AnnealError::Worker)?;
+    let stop = AtomicBool::new(false);
+    anneal(
+        space,
+        config,
+        &mut pool,
+        &mut NoStore,
+        RunControl {
+            stop: &stop,
+            progress: None,
+        },
+    )
+}

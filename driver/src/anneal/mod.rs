@@ -1,0 +1,84 @@
+//! The optimiser: an "improved" simulated annealing over a box, for any
+//! objective `f(x) -> f64`. Nothing here knows about FMUs; the FMU study
+//! ([`crate::study`]) plugs in its own [`Worker`]s and an on-disk
+//! [`EvaluationStore`] (the journal).
+//!
+//! # Algorithm
+//!
+//! *Defaults are the paper's where it gives them (initial temperature
+//! 1000, geometric cooling 0.98, multi-start from a grid); the rest is
+//! ours and documented here.*
+//!
+//! 1. **Starts** (`starts`): one chain per point of the start grid, the
+//!    Cartesian product of per-dimension values: explicit lists, or the
+//!    centres of `points_per_dimension` (default 3) equal cells of each
+//!    range. Without multi-start: one chain from the centre of the box.
+//! 2. **Moves**: one coordinate chosen at random (or, with
+//!    `Neighbourhood::All`, every coordinate) moves by
+//!    `N(0, sigma^2) * range`, `sigma` the step size (default 0.1, fixed),
+//!    reflected at the bounds.
+//! 3. **Acceptance**: Metropolis, `exp(-(f' - f) / T)`; a failed
+//!    evaluation has `f = +inf` and is never accepted by a chain at a
+//!    finite point (but a chain stuck on a failure moves on).
+//! 4. **Temperature stages**: the chains share one temperature; after
+//!    `chain_length` (default 10) rounds it is updated (`adaptive`): plain
+//!    `T <- 0.98 T`, or adaptively from the stage's acceptance rate, which
+//!    is steered along a target falling from 0.5 to 0.005 over the budget.
+//! 5. **Stopping**: annealing stops when the temperature falls below
+//!    `min_temperature` (default 1e-6) or when the annealing share of the
+//!    budget (default: all but 10 %) is spent.
+//! 6. **Local search** (`polish`): a bounded compass search from the
+//!    best `polish.points` (default 3) points of the elite archive, with
+//!    the rest of the budget, until the step falls below `polish.min_step`.
+//! 7. **Memory** (`memory`): a point evaluated before in the study
+//!    (same bits) costs nothing; an elite archive keeps the best point of
+//!    each basin; an [`EvaluationStore`] supplies values computed by an
+//!    earlier session (resume) without changing any decision.
+//! 8. **Parallel** (`pool`): each round's points are one batch.
+//!
+//! # Determinism
+//!
+//! Chains run in lock-step rounds: all proposals of a round are drawn from
+//! the chains' own random streams (`random`: ChaCha8, stream = chain
+//! index) before any evaluation; the batch is evaluated in parallel with
+//! results stored by index; decisions are applied in chain order; the
+//! local search is deterministic. The budget counts charged lookups, which
+//! depend only on the sequence of points. So for a given seed the result,
+//! its history included, is bit-identical for any number of threads, and a
+//! resumed study makes the same decisions as an uninterrupted one.
+//!
+//! ```
+//! use hpis_anneal::anneal::{AnnealConfig, SearchBox, minimize};
+//! let space = SearchBox::unnamed(&[(-5.0, 5.0), (-5.0, 5.0)]).unwrap();
+//! let config = AnnealConfig { budget: 2000, ..AnnealConfig::default() };
+//! let sphere = |x: &[f64]| (x[0] - 1.0).powi(2) + (x[1] + 2.0).powi(2);
+//! let r = minimize(&sphere, &space, &config, 2).unwrap();
+//! assert!(r.best.unwrap().f < 1e-8);
+//! ```
+
+pub mod adaptive;
+mod chain;
+mod config;
+mod engine;
+mod evaluation;
+mod ledger;
+pub mod memory;
+mod polish;
+pub mod pool;
+mod random;
+mod result;
+mod space;
+pub mod starts;
+
+pub use config::{
+    AnnealConfig, ConfigError, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid,
+};
+pub use engine::{AnnealError, Progress, RunControl, anneal, minimize};
+pub use evaluation::{Evaluation, Key, key_of};
+pub use memory::{EvaluationStore, NoStore, StoreError};
+pub use pool::{BatchError, BatchEvaluator, FnWorker, Worker, WorkerFailure, WorkerPool};
+pub use result::{
+    AnnealResult, BestPoint, ChainSummary, Counts, ElitePoint, HistoryRecord, Phase, PolishSummary,
+    SessionStats, StopReason,
+};
+pub use space::{SearchBox, SpaceError};

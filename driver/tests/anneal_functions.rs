@@ -1,0 +1,367 @@
+//! The annealer on analytic functions with known minima, and each
+//! improvement switched off.
+
+mod functions;
+
+use functions::*;
+use hpis_anneal::anneal::{
+    AnnealConfig, AnnealResult, Improvements, Phase, SearchBox, StopReason, minimize,
+};
+
+fn solve(
+    f: &(dyn Fn(&[f64]) -> f64 + Sync),
+    bounds: &[(f64, f64)],
+    budget: usize,
+    seed: u64,
+    improvements: Improvements,
+) -> AnnealResult {
+    let space = SearchBox::unnamed(bounds).unwrap();
+    let config = AnnealConfig {
+        budget,
+        seed,
+        improvements,
+        ..AnnealConfig::default()
+    };
+    minimize(&f, &space, &config, 2).unwrap()
+}
+
+fn max_abs_error(x: &[f64], at: &[f64]) -> f64 {
+    x.iter()
+        .zip(at)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn shifted_sphere_4d_to_1e_9_in_10000_evaluations() {
+    for seed in 1..=3 {
+        let r = solve(
+            &sphere,
+            &[(-5.0, 5.0); 4],
+            10_000,
+            seed,
+            Improvements::default(),
+        );
+        let best = r.best.unwrap();
+        assert!(best.f < 1e-9, "seed {seed}: f = {}", best.f);
+        assert!(max_abs_error(&best.x, &SPHERE_SHIFT) < 1e-4, "{:?}", best.x);
+        assert!(r.counts.evaluations <= 10_000);
+    }
+}
+
+#[test]
+fn rosenbrock_2d_to_1e_5_in_10000_evaluations() {
+    for seed in 1..=3 {
+        let r = solve(
+            &rosenbrock,
+            &[(-2.0, 2.0); 2],
+            10_000,
+            seed,
+            Improvements::default(),
+        );
+        let best = r.best.unwrap();
+        assert!(best.f < 1e-5, "seed {seed}: f = {}", best.f);
+        assert!(max_abs_error(&best.x, &[1.0, 1.0]) < 5e-3, "{:?}", best.x);
+    }
+}
+
+#[test]
+fn rastrigin_2d_global_minimum_in_3000_evaluations() {
+    for seed in 1..=3 {
+        let r = solve(
+            &rastrigin,
+            &[(-5.12, 5.12); 2],
+            3_000,
+            seed,
+            Improvements::default(),
+        );
+        let best = r.best.unwrap();
+        // The nearest local minima are ~0.99 higher.
+        assert!(best.f < 1e-7, "seed {seed}: f = {}", best.f);
+        assert!(
+            max_abs_error(&best.x, &RASTRIGIN_SHIFT[..2]) < 1e-4,
+            "{:?}",
+            best.x
+        );
+        // The start grid (cell centres) is nowhere near the optimum.
+        assert!(
+            r.chains
+                .iter()
+                .all(|c| max_abs_error(&c.start, &RASTRIGIN_SHIFT[..2]) > 0.3)
+        );
+    }
+}
+
+#[test]
+fn rastrigin_4d_global_minimum_in_30000_evaluations() {
+    for seed in 1..=3 {
+        let r = solve(
+            &rastrigin,
+            &[(-5.12, 5.12); 4],
+            30_000,
+            seed,
+            Improvements::default(),
+        );
+        let best = r.best.unwrap();
+        assert!(best.f < 1e-7, "seed {seed}: f = {}", best.f);
+        assert!(
+            max_abs_error(&best.x, &RASTRIGIN_SHIFT) < 1e-4,
+            "{:?}",
+            best.x
+        );
+    }
+}
+
+#[test]
+fn branin_reaches_a_global_minimum_and_remembers_all_three() {
+    for seed in 1..=3 {
+        let r = solve(
+            &branin,
+            &[(-5.0, 10.0), (0.0, 15.0)],
+            3_000,
+            seed,
+            Improvements::default(),
+        );
+        let best = r.best.unwrap();
+        assert!(best.f - BRANIN_MIN < 1e-7, "seed {seed}: f = {}", best.f);
+        let (_, distance) = nearest_branin_minimum(&best.x);
+        assert!(distance < 1e-3, "{:?}", best.x);
+        // The elite archive keeps one point per basin: all three minima
+        // are in it (to within the search's resolution there).
+        for (i, m) in BRANIN_MINIMA.iter().enumerate() {
+            let near = r
+                .elite
+                .iter()
+                .any(|e| ((e.x[0] - m[0]).powi(2) + (e.x[1] - m[1]).powi(2)).sqrt() < 0.1);
+            assert!(
+                near,
+                "seed {seed}: minimum {i} {m:?} not in the elite {:?}",
+                r.elite
+            );
+        }
+    }
+}
+
+fn off(f: impl Fn(&mut Improvements)) -> Improvements {
+    let mut i = Improvements::default();
+    f(&mut i);
+    i
+}
+
+#[test]
+fn without_local_search_there_is_no_polish_and_the_result_is_coarser() {
+    let with = solve(
+        &sphere,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    let without = solve(
+        &sphere,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        off(|i| i.local_search = false),
+    );
+    assert!(!without.config.improvements.local_search);
+    assert_eq!(without.polish_stop, StopReason::Skipped);
+    assert!(without.polish.is_empty());
+    assert!(without.history.iter().all(|h| h.phase != Phase::Polish));
+    assert_eq!(without.counts.evaluations, 3_000);
+    let (fw, fo) = (with.best.unwrap().f, without.best.unwrap().f);
+    assert!(fw < fo / 100.0, "with local search {fw}, without {fo}");
+}
+
+#[test]
+fn without_multistart_one_chain_starts_at_the_centre() {
+    let r = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        off(|i| i.multistart = false),
+    );
+    assert!(!r.config.improvements.multistart);
+    assert_eq!(r.chains.len(), 1);
+    assert_eq!(r.chains[0].start, [0.0, 0.0]);
+    assert!(r.best.unwrap().f.is_finite());
+    let multi = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    assert_eq!(multi.chains.len(), 9);
+}
+
+#[test]
+fn without_memory_repeats_are_charged_and_there_is_no_elite() {
+    let with = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    let without = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        off(|i| i.memory = false),
+    );
+    assert!(!without.config.improvements.memory);
+    // The local search revisits points: the cache answers them for free.
+    assert!(with.counts.cache_hits > 0);
+    assert_eq!(
+        with.counts.lookups,
+        with.counts.evaluations + with.counts.cache_hits
+    );
+    assert_eq!(without.counts.cache_hits, 0);
+    assert_eq!(without.counts.lookups, without.counts.evaluations);
+    assert!(without.elite.is_empty());
+    assert_eq!(
+        without.polish.len(),
+        1,
+        "without an elite only the best point is polished"
+    );
+    assert!(without.best.unwrap().f.is_finite());
+}
+
+#[test]
+fn without_adaptive_cooling_the_schedule_is_plain_geometric() {
+    let r = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        off(|i| i.adaptive = false),
+    );
+    assert!(!r.config.improvements.adaptive);
+    let mut t = 1000.0;
+    for _ in 0..r.stages {
+        t *= 0.98;
+    }
+    assert_eq!(r.final_temperature, t);
+    assert!(r.stages > 0);
+    // With the paper's T0 = 1000 and 0.98 per stage the chains are still
+    // hot when the budget ends; adaptive cooling brings them down.
+    let adaptive = solve(
+        &rastrigin,
+        &[(-5.12, 5.12); 2],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    assert!(r.final_temperature > 500.0, "{}", r.final_temperature);
+    assert!(
+        adaptive.final_temperature < 10.0,
+        "{}",
+        adaptive.final_temperature
+    );
+    assert!(r.best.unwrap().f.is_finite());
+}
+
+#[test]
+fn without_parallel_there_is_one_worker_and_the_same_result() {
+    let space = SearchBox::unnamed(&[(-5.12, 5.12); 2]).unwrap();
+    let mut config = AnnealConfig {
+        budget: 2_000,
+        ..AnnealConfig::default()
+    };
+    let parallel = minimize(&rastrigin, &space, &config, 4).unwrap();
+    config.improvements.parallel = false;
+    let serial = minimize(&rastrigin, &space, &config, 4).unwrap();
+    assert_eq!(parallel.session.workers, 4);
+    assert_eq!(serial.session.workers, 1);
+    assert_eq!(parallel.history, serial.history);
+    assert_eq!(parallel.best, serial.best);
+}
+
+#[test]
+fn with_every_improvement_off_it_still_runs() {
+    let none = Improvements {
+        adaptive: false,
+        multistart: false,
+        local_search: false,
+        memory: false,
+        parallel: false,
+    };
+    let r = solve(&branin, &[(-5.0, 10.0), (0.0, 15.0)], 1_000, 1, none);
+    assert_eq!(r.config.improvements, none);
+    assert_eq!(r.counts.evaluations, 1_000);
+    assert_eq!(r.history.len(), 1_000);
+    assert!(r.best.unwrap().f < 10.0);
+}
+
+#[test]
+fn a_failing_region_is_avoided_and_the_search_goes_on() {
+    // f = +inf (a failed evaluation) on the left half of the box.
+    let f = |x: &[f64]| {
+        if x[0] < 0.0 {
+            f64::NAN
+        } else {
+            sphere(&[x[0], x[1], 2.5, -3.1])
+        }
+    };
+    let r = solve(
+        &f,
+        &[(-5.0, 5.0), (-5.0, 5.0)],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    assert!(r.counts.failed > 0);
+    assert!(r.history.iter().any(|h| h.candidate_f == f64::INFINITY));
+    let best = r.best.unwrap();
+    assert!(best.f < 1e-8, "{}", best.f);
+    assert!(max_abs_error(&best.x, &[1.2, -0.7]) < 1e-3);
+}
+
+#[test]
+fn invalid_settings_are_refused_with_a_reason() {
+    let space = SearchBox::unnamed(&[(0.0, 1.0)]).unwrap();
+    let f = |x: &[f64]| x[0];
+    for (config, needle) in [
+        (
+            AnnealConfig {
+                budget: 0,
+                ..AnnealConfig::default()
+            },
+            "budget",
+        ),
+        (
+            AnnealConfig {
+                cooling_factor: 1.5,
+                ..AnnealConfig::default()
+            },
+            "cooling factor",
+        ),
+        (
+            AnnealConfig {
+                min_temperature: 0.0,
+                ..AnnealConfig::default()
+            },
+            "minimum temperature",
+        ),
+        (
+            AnnealConfig {
+                step_size: 0.0,
+                ..AnnealConfig::default()
+            },
+            "step size",
+        ),
+        (
+            AnnealConfig {
+                chain_length: 0,
+                ..AnnealConfig::default()
+            },
+            "chain length",
+        ),
+    ] {
+        let e = minimize(&f, &space, &config, 1).unwrap_err();
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+}
