@@ -42,12 +42,27 @@ pub struct RunningRms {
 struct StepEnd<'a> {
     y: &'a Indices,
     zr: [f64; 2],
-    coupling: &'a [[f64; 2]; 6],
+    /// Which tyres touch the road (bit 0 front, bit 1 rear): it selects the road coupling.
+    contact: usize,
+}
+
+/// The indices' road coupling (`Vehicle::road_coupling`) for each contact state.
+type Couplings = [[[f64; 2]; 6]; 4];
+
+fn couplings(veh: &Vehicle) -> Couplings {
+    std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]))
 }
 
 impl RunningRms {
     #[inline]
-    fn add_step(&mut self, a: &StepEnd, b: &StepEnd, road: &RoadIntegrals, h: f64) {
+    fn add_step(
+        &mut self,
+        a: &StepEnd,
+        b: &StepEnd,
+        couplings: &Couplings,
+        road: &RoadIntegrals,
+        h: f64,
+    ) {
         // Trapezoid's view of int zr_v zr_w (ff, rr, fr) and the exact values.
         let za = a.zr;
         let zb = b.zr;
@@ -56,10 +71,11 @@ impl RunningRms {
             0.5 * h * (za[1] * za[1] + zb[1] * zb[1]),
             0.5 * h * (za[0] * za[1] + zb[0] * zb[1]),
         ];
-        let same_contact = a.coupling == b.coupling;
+        let same_contact = a.contact == b.contact;
+        let coupling = &couplings[a.contact];
         for j in 0..6 {
             let mut acc = 0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j]);
-            let [c0, c1] = a.coupling[j];
+            let [c0, c1] = coupling[j];
             if same_contact && (c0 != 0.0 || c1 != 0.0) {
                 acc += c0 * c0 * (road.q[0] - trap[0])
                     + c1 * c1 * (road.q[1] - trap[1])
@@ -99,6 +115,7 @@ struct AtNow {
 struct Derived {
     veh: Vehicle,
     coef: [BranchCoef; 2],
+    couplings: Couplings,
     statics: Statics,
     /// Static `q` on a flat road: the reference of the heave and pitch outputs.
     q_flat: [f64; 4],
@@ -107,8 +124,10 @@ struct Derived {
 impl Default for Derived {
     fn default() -> Self {
         let p = Params::default();
+        let veh = Vehicle::new(&p);
         Derived {
-            veh: Vehicle::new(&p),
+            couplings: couplings(&veh),
+            veh,
             coef: [BranchCoef::INACTIVE; 2],
             statics: Statics::default(),
             q_flat: [0.0; 4],
@@ -230,6 +249,7 @@ impl Simulation {
             }
         }
         self.derived.coef = BranchCoef::for_vehicle(&veh, p.dt);
+        self.derived.couplings = couplings(&veh);
         self.derived.veh = veh;
         self.params = p;
         self.now = None;
@@ -322,18 +342,19 @@ impl Simulation {
             if self.t >= t_settle - eps {
                 let statics = &self.derived.statics;
                 let (y0, y1) = (indices(&now.forces, statics), indices(&forces, statics));
-                let (c0, c1) = (self.coupling(&now.forces), self.coupling(&forces));
+                let (c0, c1) = (self.contact(&now.forces), self.contact(&forces));
                 self.rms.add_step(
                     &StepEnd {
                         y: &y0,
                         zr: now.road.zr,
-                        coupling: &c0,
+                        contact: c0,
                     },
                     &StepEnd {
                         y: &y1,
                         zr: road.end.zr,
-                        coupling: &c1,
+                        contact: c1,
                     },
+                    &self.derived.couplings,
                     &road.integrals,
                     h,
                 );
@@ -364,12 +385,9 @@ impl Simulation {
         Ok(AtNow { k1, forces, road })
     }
 
-    fn coupling(&self, f: &Forces) -> [[f64; 2]; 6] {
-        let veh = &self.derived.veh;
-        veh.road_coupling([
-            !veh.one_sided || f.tyre[0] > 0.0,
-            !veh.one_sided || f.tyre[1] > 0.0,
-        ])
+    fn contact(&self, f: &Forces) -> usize {
+        let one_sided = self.derived.veh.one_sided;
+        (!one_sided || f.tyre[0] > 0.0) as usize | ((!one_sided || f.tyre[1] > 0.0) as usize) << 1
     }
 
     fn fault(&self, f: Fault, t: f64) -> ModelError {
@@ -605,6 +623,7 @@ fn derive(p: &Params) -> Result<Derived, ModelError> {
     check_stability(p, &veh, x)?;
     let coef = BranchCoef::for_vehicle(&veh, p.dt);
     Ok(Derived {
+        couplings: couplings(&veh),
         veh,
         coef,
         statics,

@@ -827,7 +827,17 @@ mod tests {
             component_environment: std::ptr::null_mut(),
         };
         let guid = std::ffi::CString::new(M::GUID).unwrap();
-        let c = unsafe { fmi2Instantiate(c"p".as_ptr(), CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0) };
+        let c = unsafe {
+            fmi2Instantiate(
+                c"p".as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &cb,
+                0,
+                0,
+            )
+        };
         assert!(!c.is_null());
         let prev = std::panic::take_hook();
         std::panic::set_hook(Box::new(|_| {}));

@@ -143,7 +143,7 @@ impl Profile {
 
     /// Generates samples up to and including `index`.
     #[inline]
-    fn ensure(&mut self, index: u64) {
+    pub fn ensure(&mut self, index: u64) {
         let mask = self.mask();
         while self.generated <= index {
             let prev = self.ring[((self.generated - 1) & mask) as usize];
@@ -151,6 +151,13 @@ impl Profile {
             self.ring[(self.generated & mask) as usize] = z;
             self.generated += 1;
         }
+    }
+
+    /// Sample `i`, already generated and still in the window.
+    #[inline(always)]
+    pub fn sample(&self, i: u64) -> f64 {
+        debug_assert!(i < self.generated && i + self.ring.len() as u64 >= self.generated);
+        self.ring[(i & self.mask()) as usize]
     }
 
     /// Value and slope (per sample) at fractional sample position `p >= 0`, linear between
@@ -252,7 +259,7 @@ impl InternalRoad {
     /// rule on each such piece is exact for the (at most cubic) integrands. `z0` are the
     /// heights at `t0`.
     #[inline]
-    pub fn integrals(&mut self, t0: f64, t1: f64, z0: [f64; 2]) -> RoadIntegrals {
+    pub fn integrals(&mut self, t0: f64, t1: f64, z0: [f64; 2], z1: [f64; 2]) -> RoadIntegrals {
         let h = t1 - t0;
         let mut out = RoadIntegrals::default();
         if self.rate * h < 1e-9 {
@@ -262,21 +269,47 @@ impl InternalRoad {
         }
         let pf0 = self.p0 + self.rate * (t0 - self.t_start);
         let pf1 = self.p0 + self.rate * (t1 - self.t_start);
+        let inv_rate = 1.0 / self.rate;
+        let (mut pa, mut za) = (pf0, z0);
         // The rear wheel's knots sit at front positions k + shift.
         let shift = match self.track {
             RearTrack::Delayed => self.delay - (self.delay as u64) as f64,
             _ => 0.0,
         };
-        let inv_rate = 1.0 / self.rate;
-        let (mut pa, mut za) = (pf0, z0);
-        while pa < pf1 {
-            let next_front = (pa as u64 + 1) as f64;
-            let next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
-            let pb = next_front.min(next_rear).min(pf1);
-            let zb = self.heights_at(pb);
-            out.add_piece((pa - pf0) * inv_rate, (pb - pf0) * inv_rate, za, zb);
-            (pa, za) = (pb, zb);
+        if shift == 0.0 {
+            // Both wheels' knots at whole front positions: read the samples directly.
+            let delay = self.delay as u64;
+            self.front.ensure(pf1 as u64 + 1);
+            if let Some(r) = self.rear.as_mut() {
+                r.ensure(pf1 as u64 + 1);
+            }
+            let mut j = pa as u64 + 1;
+            while (j as f64) < pf1 {
+                let zf = self.front.sample(j);
+                let zb = match self.track {
+                    RearTrack::Delayed => self.front.sample(j - delay),
+                    RearTrack::Same => zf,
+                    RearTrack::Independent => self.rear.as_ref().map_or(zf, |r| r.sample(j)),
+                };
+                let pb = j as f64;
+                out.add_piece((pa - pf0) * inv_rate, (pb - pf0) * inv_rate, za, [zf, zb]);
+                (pa, za) = (pb, [zf, zb]);
+                j += 1;
+            }
+        } else {
+            loop {
+                let next_front = (pa as u64 + 1) as f64;
+                let next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
+                let pb = next_front.min(next_rear);
+                if pb >= pf1 {
+                    break;
+                }
+                let zb = self.heights_at(pb);
+                out.add_piece((pa - pf0) * inv_rate, (pb - pf0) * inv_rate, za, zb);
+                (pa, za) = (pb, zb);
+            }
         }
+        out.add_piece((pa - pf0) * inv_rate, h, za, z1);
         out
     }
 
@@ -362,7 +395,7 @@ impl Road {
         let h = t1 - t0;
         let end = self.at(t1);
         let integrals = match self {
-            Road::Internal(road) => road.integrals(t0, t1, r0.zr),
+            Road::Internal(road) => road.integrals(t0, t1, r0.zr, end.zr),
             Road::External(_) => RoadIntegrals::linear(r0.zr, end.zr, h),
         };
         let mut stages = [RoadSample::default(); 3];
