@@ -394,62 +394,60 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(s) = self.check(F, allowed::GET) {
+    /// Reads `vrs` into `out` through `read`, refusing an unknown value reference or (for
+    /// Reals) a non-finite value: the FMU never hands out NaN.
+    fn get_values<T: Copy + std::fmt::Display>(
+        &mut self,
+        function: &str,
+        ty: FmiType,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&mut M, u32, Phase) -> Result<T, String>,
+        finite: impl Fn(T) -> bool,
+    ) -> Status {
+        if let Err(s) = self.check(function, allowed::GET) {
             return s;
         }
         let phase = self.phase();
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let v = match Self::variable(FmiType::Real, *vr) {
+            let v = match Self::variable(ty, *vr) {
                 Ok(v) => v,
-                Err(e) => return self.error(F, &e),
+                Err(e) => return self.error(function, &e),
             };
-            match self.model.get_real(*vr, phase) {
-                Ok(x) if x.is_finite() => *o = x,
-                Ok(x) => return self.error(F, &format!("'{}' = {x} is not finite", v.name)),
-                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
+            match read(&mut self.model, *vr, phase) {
+                Ok(x) if finite(x) => *o = x,
+                Ok(x) => return self.error(function, &format!("'{}' = {x} is not finite", v.name)),
+                Err(e) => return self.error(function, &format!("'{}': {e}", v.name)),
             }
         }
         Status::Ok
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        self.get_values(
+            "fmi2GetReal",
+            FmiType::Real,
+            vrs,
+            out,
+            M::get_real,
+            f64::is_finite,
+        )
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(s) = self.check(F, allowed::GET) {
-            return s;
-        }
-        let phase = self.phase();
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let v = match Self::variable(FmiType::Integer, *vr) {
-                Ok(v) => v,
-                Err(e) => return self.error(F, &e),
-            };
-            match self.model.get_integer(*vr, phase) {
-                Ok(x) => *o = x,
-                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
-            }
-        }
-        Status::Ok
+        self.get_values(
+            "fmi2GetInteger",
+            FmiType::Integer,
+            vrs,
+            out,
+            M::get_integer,
+            |_| true,
+        )
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetBoolean";
-        if let Err(s) = self.check(F, allowed::GET) {
-            return s;
-        }
-        let phase = self.phase();
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let v = match Self::variable(FmiType::Boolean, *vr) {
-                Ok(v) => v,
-                Err(e) => return self.error(F, &e),
-            };
-            match self.model.get_boolean(*vr, phase) {
-                Ok(x) => *o = x as i32,
-                Err(e) => return self.error(F, &format!("'{}': {e}", v.name)),
-            }
-        }
-        Status::Ok
+        let read = |m: &mut M, vr, phase| m.get_boolean(vr, phase).map(i32::from);
+        self.get_values("fmi2GetBoolean", FmiType::Boolean, vrs, out, read, |_| true)
     }
 
     /// The strings stay valid until the next call on this instance that returns strings.
@@ -469,97 +467,92 @@ impl<M: Model> Instance<M> {
         Ok(&self.strings)
     }
 
-    /// Checks every value first, so a refused array changes nothing.
-    fn prepare_set(
+    /// Sets `vrs` to `values`: every variable and value is checked first (`valid`), so a
+    /// refused array changes nothing, then each is stored through `write`.
+    fn set_values<T: Copy + std::fmt::Display>(
         &mut self,
         function: &str,
         ty: FmiType,
         vrs: &[u32],
-    ) -> Result<Vec<&'static VarInfo>, Status> {
-        self.check(function, allowed::SET)?;
-        let mut vars = Vec::with_capacity(vrs.len());
-        for vr in vrs {
-            let v = Self::variable(ty, *vr).map_err(|e| self.error(function, &e))?;
-            self.settable(v).map_err(|e| self.error(function, &e))?;
-            vars.push(v);
+        values: &[T],
+        valid: impl Fn(&VarInfo, T) -> Result<(), String>,
+        write: impl Fn(&mut M, u32, T, Phase) -> Result<(), String>,
+    ) -> Status {
+        if let Err(s) = self.check(function, allowed::SET) {
+            return s;
         }
-        Ok(vars)
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (vr, x) in vrs.iter().zip(values) {
+            let checked = Self::variable(ty, *vr)
+                .and_then(|v| self.settable(v).and(valid(v, *x)).map(|()| v));
+            match checked {
+                Ok(v) => vars.push(v),
+                Err(e) => return self.error(function, &e),
+            }
+        }
+        let phase = self.phase();
+        for (v, x) in vars.iter().zip(values) {
+            if let Err(e) = write(&mut self.model, v.vr, *x, phase) {
+                return self.error(function, &format!("{} = {x} refused: {e}", v.name));
+            }
+        }
+        Status::Ok
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        const F: &str = "fmi2SetReal";
-        let vars = match self.prepare_set(F, FmiType::Real, vrs) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        for (v, x) in vars.iter().zip(values) {
-            if let Err(e) = v.check_real(*x) {
-                return self.error(F, &e);
-            }
-        }
-        let phase = self.phase();
-        for (v, x) in vars.iter().zip(values) {
-            if let Err(e) = self.model.set_real(v.vr, *x, phase) {
-                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
-            }
-        }
-        Status::Ok
+        self.set_values(
+            "fmi2SetReal",
+            FmiType::Real,
+            vrs,
+            values,
+            VarInfo::check_real,
+            M::set_real,
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        const F: &str = "fmi2SetInteger";
-        let vars = match self.prepare_set(F, FmiType::Integer, vrs) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        for (v, x) in vars.iter().zip(values) {
-            if let Err(e) = v.check_integer(*x) {
-                return self.error(F, &e);
-            }
-        }
-        let phase = self.phase();
-        for (v, x) in vars.iter().zip(values) {
-            if let Err(e) = self.model.set_integer(v.vr, *x, phase) {
-                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
-            }
-        }
-        Status::Ok
+        self.set_values(
+            "fmi2SetInteger",
+            FmiType::Integer,
+            vrs,
+            values,
+            VarInfo::check_integer,
+            M::set_integer,
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        const F: &str = "fmi2SetBoolean";
-        let vars = match self.prepare_set(F, FmiType::Boolean, vrs) {
-            Ok(v) => v,
-            Err(s) => return s,
+        let valid = |v: &VarInfo, x: i32| match x {
+            0 | 1 => Ok(()),
+            _ => Err(format!(
+                "{} = {x} refused: an fmi2Boolean is 0 or 1",
+                v.name
+            )),
         };
-        for (v, x) in vars.iter().zip(values) {
-            if *x != 0 && *x != 1 {
-                return self.error(
-                    F,
-                    &format!("{} = {x} refused: an fmi2Boolean is 0 or 1", v.name),
-                );
-            }
-        }
-        let phase = self.phase();
-        for (v, x) in vars.iter().zip(values) {
-            if let Err(e) = self.model.set_boolean(v.vr, *x != 0, phase) {
-                return self.error(F, &format!("{} = {x} refused: {e}", v.name));
-            }
-        }
-        Status::Ok
+        let write = |m: &mut M, vr, x: i32, phase| m.set_boolean(vr, x != 0, phase);
+        self.set_values(
+            "fmi2SetBoolean",
+            FmiType::Boolean,
+            vrs,
+            values,
+            valid,
+            write,
+        )
     }
 
     /// Every String variable of this FMU is a constant: checks and refuses.
     pub fn set_string(&mut self, vrs: &[u32]) -> Status {
         const F: &str = "fmi2SetString";
-        match self.prepare_set(F, FmiType::String, vrs) {
-            Ok(vars) if vars.is_empty() => Status::Ok,
-            Ok(vars) => {
-                let msg = format!("'{}' cannot be set", vars[0].name);
-                self.error(F, &msg)
-            }
-            Err(s) => s,
-        }
+        let values = vec![0u8; vrs.len()];
+        let refuse = |v: &VarInfo, _: u8| Err(format!("'{}' cannot be set", v.name));
+        self.set_values(
+            F,
+            FmiType::String,
+            vrs,
+            &values,
+            refuse,
+            |_, _, _, _| Ok(()),
+        )
     }
 
     pub fn set_real_input_derivatives(

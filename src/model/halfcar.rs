@@ -68,18 +68,7 @@ pub struct Vehicle {
 impl Vehicle {
     /// `p` must have passed `Params::check_ranges` (positive masses, and so on).
     pub fn new(p: &Params) -> Vehicle {
-        let cp_orifice = if p.Cp_from_orifice {
-            orifice_cp(
-                p.rho,
-                p.nu,
-                p.A1,
-                p.orifice_n as u32,
-                p.orifice_D,
-                p.orifice_L,
-            )
-        } else {
-            p.Cp
-        };
+        let cp_orifice = Self::cp_effective(p);
         let isd_layout = p.layout != Layout::S0;
         let cp = if isd_layout && p.c_replaces_orifice {
             0.0
