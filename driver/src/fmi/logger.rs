@@ -7,6 +7,7 @@
 use std::collections::VecDeque;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 use super::ffi::Fmi2CallbackLogger;
@@ -57,8 +58,6 @@ type ForwardFn =
 
 struct Lines {
     lines: VecDeque<LogLine>,
-    /// Lines ever pushed (a monotonic mark for "lines since a call began").
-    pushed: u64,
 }
 
 /// An instance's log sink. Its address is the FMU's `componentEnvironment`;
@@ -67,6 +66,9 @@ struct Lines {
 pub(crate) struct LogSink {
     forward: ForwardFn,
     lines: Mutex<Lines>,
+    /// Lines ever pushed (a monotonic mark for "lines since a call began"). Atomic, so that
+    /// taking a mark before every FMU call costs a load, not a lock.
+    pushed: AtomicU64,
 }
 
 impl LogSink {
@@ -75,8 +77,8 @@ impl LogSink {
             forward: forward_log_line,
             lines: Mutex::new(Lines {
                 lines: VecDeque::new(),
-                pushed: 0,
             }),
+            pushed: AtomicU64::new(0),
         }
     }
 
@@ -91,18 +93,20 @@ impl LogSink {
             g.lines.pop_front();
         }
         g.lines.push_back(line);
-        g.pushed += 1;
+        // Under the lock, so `since` sees lines and count agree.
+        self.pushed.fetch_add(1, Ordering::Release);
     }
 
     /// A mark to pass to [`LogSink::since`].
     pub(crate) fn mark(&self) -> u64 {
-        self.lock().pushed
+        self.pushed.load(Ordering::Acquire)
     }
 
     /// Copies of the lines pushed since `mark` (those still kept).
     pub(crate) fn since(&self, mark: u64) -> Vec<LogLine> {
         let g = self.lock();
-        let n = usize::try_from(g.pushed - mark)
+        let pushed = self.pushed.load(Ordering::Acquire);
+        let n = usize::try_from(pushed - mark)
             .unwrap_or(usize::MAX)
             .min(g.lines.len());
         g.lines.iter().skip(g.lines.len() - n).cloned().collect()
