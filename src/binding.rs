@@ -247,11 +247,17 @@ impl Model for Hpis {
         self.sim.as_ref().map_or(self.start_time, Simulation::time)
     }
 
-    fn restored(&mut self) -> Result<(), Failure> {
+    fn restored(&mut self, time: f64) -> Result<(), Failure> {
         self.params.check_ranges().map_err(|e| e.to_string())?;
         self.inputs.check_ranges().map_err(|e| e.to_string())?;
         if !(self.start_time.is_finite() && self.input_slopes.iter().all(|s| s.is_finite())) {
             return Err("the FMU state's time or input slopes are not finite".into());
+        }
+        let at = self.sim.as_ref().map_or(self.start_time, Simulation::time);
+        if (at - time).abs() > 1e-9 * (1.0 + time.abs()) {
+            return Err(format!(
+                "the FMU state says t = {time} but its simulation is at t = {at}"
+            ));
         }
         if let Some(sim) = self.sim.as_mut() {
             if sim.params() != &self.params {

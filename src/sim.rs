@@ -7,7 +7,7 @@
 use crate::model::error::ModelError;
 use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
 use crate::model::road::{ExternalRoad, Road, RoadIntegrals, RoadSample, gd_of};
-use crate::model::types::{Inputs, Layout, Outputs, Params, RoadSource, Statics};
+use crate::model::types::{Inputs, Layout, Outputs, Params, Statics};
 use crate::solver::{BranchCoef, InLayout, amplification, step};
 use serde::{Deserialize, Serialize};
 
@@ -494,38 +494,46 @@ impl Simulation {
     /// Re-derives everything a snapshot does not carry, and checks that untrusted restored
     /// data is coherent (a corrupted snapshot must be refused, not simulated).
     pub fn rebuild(&mut self) -> Result<(), ModelError> {
-        let bad = |what: &str| ModelError::Inconsistent {
-            name: "FMU state",
-            value: f64::NAN,
-            reason: format!("{what} is inconsistent"),
+        let bad = |what: &str| ModelError::CorruptState {
+            what: what.to_string(),
         };
         let derived = derive(&self.params)?;
-        let road_ok = match (&self.road, self.params.road_source) {
-            (Road::Internal(r), RoadSource::Internal) => r.is_consistent(),
-            (Road::External(r), RoadSource::External) => {
+        if !(self.t.is_finite() && self.t_start.is_finite() && self.t >= self.t_start) {
+            return Err(bad("its time is not finite or lies before its start"));
+        }
+        // Everything the road derives from the parameters must be what they give now, and the
+        // generated samples must be where a run to this time leaves them.
+        let fresh = Road::new(&self.params, self.t_start, ExternalRoad::default());
+        let road_ok = match (&self.road, &fresh) {
+            (Road::Internal(r), Road::Internal(f)) => r.is_consistent_with(f, self.t),
+            (Road::External(r), Road::External(_)) => {
                 r.value.iter().chain(&r.slope).all(|v| v.is_finite()) && r.t_anchor.is_finite()
             }
             _ => false,
         };
         if !road_ok {
-            return Err(bad("the road"));
-        }
-        if !(self.t.is_finite() && self.t_start.is_finite() && self.t >= self.t_start) {
-            return Err(bad("the time"));
+            return Err(bad("its road does not match its parameters and time"));
         }
         if !self.y.iter().all(|v| v.is_finite()) {
-            return Err(bad("the state"));
+            return Err(bad("its state vector is not finite"));
         }
         let grid = self.t_start + self.k as f64 * self.params.dt;
         if grid > self.t + 1e-9 * (1.0 + self.t.abs())
             || self.t - grid > self.params.dt * (1.0 + 1e-9)
         {
-            return Err(bad("the step grid"));
+            return Err(bad("its step grid does not match its time"));
         }
-        if !(self.rms.time >= 0.0 && self.rms.sum_sq.iter().all(|s| s.is_finite() && *s >= 0.0)) {
-            return Err(bad("the RMS accumulator"));
+        // A step's mean-square estimate may be slightly negative for an index far smaller than
+        // the road terms it is made of (see RunningRms): only finiteness is required.
+        let window = (self.t - (self.t_start + self.params.t_settle)).max(0.0);
+        if !(self.rms.time >= 0.0
+            && self.rms.time <= window * (1.0 + 1e-9) + 1e-9
+            && self.rms.sum_sq.iter().all(|s| s.is_finite()))
+        {
+            return Err(bad("its RMS accumulator does not match its time"));
         }
         self.derived = derived;
+        self.now = None;
         Ok(())
     }
 }
@@ -635,8 +643,18 @@ fn derive(p: &Params) -> Result<Derived, ModelError> {
 /// stops engaged (the stiffest the vehicle gets), one step must not amplify any mode.
 fn check_stability(p: &Params, veh: &Vehicle, xs: [f64; 2]) -> Result<(), ModelError> {
     // Neutral modes (rigid motions, the S2 branch's conserved combination) sit at 1 to round-off.
-    let stable = |h: f64| amplification(veh, xs, h) <= 1.0 + 1e-9;
-    if stable(p.dt) {
+    let Some(at_dt) = amplification(veh, xs, p.dt) else {
+        return Err(ModelError::Inconsistent {
+            name: "parameters",
+            value: f64::NAN,
+            reason: "the linearised car is not finite with these values (a mass near 0, or a \
+                     stiffness or damping beyond any physical size): its stability cannot be \
+                     assessed"
+                .into(),
+        });
+    };
+    let stable = |h: f64| amplification(veh, xs, h).is_some_and(|a| a <= 1.0 + 1e-9);
+    if at_dt <= 1.0 + 1e-9 {
         return Ok(());
     }
     let (mut lo, mut hi) = (0.0, p.dt);

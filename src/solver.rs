@@ -198,9 +198,13 @@ pub fn step<R: Rhs>(
 
 /// The largest amplification over one step of `dt` of the linearised vehicle: the spectral
 /// radius of the step's matrix, built column by column by the step itself. Above 1 the
-/// integration is unstable.
-pub fn amplification(veh: &Vehicle, xs: [f64; 2], dt: f64) -> f64 {
+/// integration is unstable. `None` when it cannot be assessed: parameters so extreme that the
+/// linearisation overflows, or its eigenvalues do not converge.
+pub fn amplification(veh: &Vehicle, xs: [f64; 2], dt: f64) -> Option<f64> {
     let jacobian = veh.explicit_jacobian(xs);
+    if !jacobian.iter().all(|v| v.is_finite()) {
+        return None;
+    }
     let lin = Linear {
         jacobian: &jacobian,
         branch: veh.layout == crate::model::types::Layout::S2,
@@ -213,16 +217,22 @@ pub fn amplification(veh: &Vehicle, xs: [f64; 2], dt: f64) -> f64 {
         y[j] = 1.0;
         let mut k1 = [0.0; NY];
         let _ = lin.rhs(&y, &road[0], &mut k1);
-        let y1 =
-            step(&lin, &coef, &y, &k1, dt, &road).expect("a linear right-hand side cannot fault");
+        let y1 = step(&lin, &coef, &y, &k1, dt, &road).ok()?;
         for i in 0..NY {
             phi[(i, j)] = y1[i];
         }
     }
-    phi.complex_eigenvalues()
+    if !phi.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // A bounded iteration: the unbounded one never returns on pathological matrices.
+    let schur = nalgebra::Schur::try_new(phi, f64::EPSILON, 10_000)?;
+    let radius = schur
+        .complex_eigenvalues()
         .iter()
         .map(|m| m.norm())
-        .fold(0.0, f64::max)
+        .fold(0.0, f64::max);
+    radius.is_finite().then_some(radius)
 }
 
 #[cfg(test)]
@@ -319,7 +329,7 @@ mod tests {
             .iter()
             .map(|l| l.norm())
             .fold(0.0, f64::max);
-        assert!(amplification(&veh, [0.0; 2], 2.0 / fast) <= 1.0);
-        assert!(amplification(&veh, [0.0; 2], 3.5 / fast) > 1.0);
+        assert!(amplification(&veh, [0.0; 2], 2.0 / fast).unwrap() <= 1.0);
+        assert!(amplification(&veh, [0.0; 2], 3.5 / fast).unwrap() > 1.0);
     }
 }

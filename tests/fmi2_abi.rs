@@ -455,8 +455,10 @@ fn status_queries() {
     );
     assert_eq!(b, 0);
     let mut s = Status::Ok;
-    assert_eq!(unsafe { fmi2GetStatus(f.c, 0, &mut s) }, Status::Error);
+    // A status the FMU cannot give is fmi2Discard, and the instance carries on.
+    assert_eq!(unsafe { fmi2GetStatus(f.c, 0, &mut s) }, Status::Discard);
     assert!(f.last_log().contains("Pending"));
+    assert_eq!(f.step(0.5, 0.1), Status::Ok);
     let g = Fmu::new("dd");
     g.init();
     assert_eq!(

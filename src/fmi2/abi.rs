@@ -708,8 +708,10 @@ pub unsafe extern "C" fn fmi2GetStatus(c: Component, kind: c_int, value: *mut St
         if let Err(s) = i.check_status_call(F) {
             return s;
         }
-        let _ = value;
-        i.error(F, &format!("status kind {kind} refused: fmi2DoStepStatus is only defined after fmi2DoStep returned fmi2Pending, which this FMU never does"))
+        if value.is_null() || !value.is_aligned() {
+            return i.error(F, "value is NULL");
+        }
+        i.discard(F, &format!("status kind {kind} is not available: fmi2DoStepStatus is only defined after fmi2DoStep returned fmi2Pending, which this FMU never does"))
     })
 }
 
@@ -722,15 +724,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mu
         if value.is_null() || !value.is_aligned() {
             return i.error(F, "value is NULL");
         }
-        if kind != LAST_SUCCESSFUL_TIME {
-            return i.error(
-                F,
-                &format!(
-                    "status kind {kind} refused: only fmi2LastSuccessfulTime (2) is a Real status"
-                ),
-            );
-        }
         match i.last_successful_time() {
+            Ok(_) if kind != LAST_SUCCESSFUL_TIME => i.discard(
+                F,
+                &format!("status kind {kind} is not available: fmi2LastSuccessfulTime (2) is the only Real status"),
+            ),
             Ok(t) => {
                 unsafe { *value = t };
                 Status::Ok
@@ -746,16 +744,19 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, kind: c_int, value: *mu
 pub unsafe extern "C" fn fmi2GetIntegerStatus(
     c: Component,
     kind: c_int,
-    _value: *mut Integer,
+    value: *mut Integer,
 ) -> Status {
     const F: &str = "fmi2GetIntegerStatus";
     with(c, F, |i| {
         if let Err(s) = i.check_status_call(F) {
             return s;
         }
-        i.error(
+        if value.is_null() || !value.is_aligned() {
+            return i.error(F, "value is NULL");
+        }
+        i.discard(
             F,
-            &format!("status kind {kind} refused: FMI 2.0 defines no Integer status"),
+            &format!("status kind {kind} is not available: FMI 2.0 defines no Integer status"),
         )
     })
 }
@@ -777,9 +778,9 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
             return i.error(F, "value is NULL");
         }
         if kind != TERMINATED {
-            return i.error(
+            return i.discard(
                 F,
-                &format!("status kind {kind} refused: only fmi2Terminated (3) is a Boolean status"),
+                &format!("status kind {kind} is not available: fmi2Terminated (3) is the only Boolean status"),
             );
         }
         // This FMU never asks the master to end the simulation.
@@ -794,14 +795,17 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 pub unsafe extern "C" fn fmi2GetStringStatus(
     c: Component,
     kind: c_int,
-    _value: *mut FmiString,
+    value: *mut FmiString,
 ) -> Status {
     const F: &str = "fmi2GetStringStatus";
     with(c, F, |i| {
         if let Err(s) = i.check_status_call(F) {
             return s;
         }
-        i.error(F, &format!("status kind {kind} refused: fmi2PendingStatus is only defined while a step is pending, which never happens here"))
+        if value.is_null() || !value.is_aligned() {
+            return i.error(F, "value is NULL");
+        }
+        i.discard(F, &format!("status kind {kind} is not available: fmi2PendingStatus is only defined while a step is pending, which never happens here"))
     })
 }
 

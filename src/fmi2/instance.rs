@@ -115,6 +115,7 @@ pub struct Instance<M: Model> {
 const CAT_ERROR: &CStr = c"logStatusError";
 const CAT_FATAL: &CStr = c"logStatusFatal";
 const CAT_WARNING: &CStr = c"logStatusWarning";
+const CAT_DISCARD: &CStr = c"logStatusDiscard";
 const CAT_CALLS: &CStr = c"logCalls";
 const CAT_EVENTS: &CStr = c"logEvents";
 
@@ -191,6 +192,17 @@ impl<M: Model> Instance<M> {
             self.state = FsmState::Error;
         }
         Status::Error
+    }
+
+    /// A status the FMU cannot give (FMI 2.0: fmi2Discard, the state does not change). Logged
+    /// always, so a master learns why.
+    pub fn discard(&self, function: &str, message: &str) -> Status {
+        self.logger.log(
+            Status::Discard,
+            CAT_DISCARD,
+            &format!("{function}: {message}"),
+        );
+        Status::Discard
     }
 
     /// After a panic: the instance cannot be trusted any more.
@@ -688,7 +700,7 @@ impl<M: Model> Instance<M> {
             return Err(self.error(F, "refused: the state's times are not finite"));
         }
         snap.model
-            .restored()
+            .restored(snap.time)
             .map_err(|e| self.error(F, &format!("refused: {e}")))?;
         Ok(snap)
     }

@@ -63,6 +63,7 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// The time of the last successful internal step.
     fn last_successful_time(&self) -> f64;
 
-    /// After deserializing untrusted bytes: rebuild what is not serialized, check the rest.
-    fn restored(&mut self) -> Result<(), Failure>;
+    /// After deserializing untrusted bytes: rebuild what is not serialized, check the rest,
+    /// including that the model is at the state's communication time `time`.
+    fn restored(&mut self, time: f64) -> Result<(), Failure>;
 }

@@ -104,8 +104,11 @@ pub fn decode<M: Model>(bytes: &[u8]) -> Result<Snapshot<M>, String> {
         ));
     }
     let len = u64::from_le_bytes(r.array().ok_or("truncated in its header")?);
-    let expected = r.at as u64 + len + 4;
-    if expected != n as u64 {
+    let expected = (r.at as u64)
+        .checked_add(len)
+        .and_then(|e| e.checked_add(4));
+    if expected != Some(n as u64) {
+        let expected = expected.map_or("more than 2^64".to_string(), |e| e.to_string());
         return Err(format!(
             "the state is {n} bytes but its header announces {expected} (truncated or padded)"
         ));

@@ -97,6 +97,7 @@ pub struct VarInfo {
 impl VarInfo {
     /// Why a Real value is refused, if it is.
     pub fn check_real(&self, v: f64) -> Result<(), String> {
+        use crate::model::error::num;
         let Kind::Real { min, max, positive } = self.kind else {
             return Err(format!("'{}' is not a Real", self.name));
         };
@@ -106,15 +107,16 @@ impl VarInfo {
                 self.name
             ));
         }
+        let (n, lo, hi) = (num(v), num(min), num(max));
         if positive && v <= 0.0 {
             return Err(format!(
-                "{} = {v} refused: the value must be > 0",
+                "{} = {n} refused: the value must be > 0",
                 self.name
             ));
         }
         if v < min || v > max {
             return Err(format!(
-                "{} = {v} refused: outside its range [{min}, {max}]",
+                "{} = {n} refused: outside its range [{lo}, {hi}]",
                 self.name
             ));
         }

@@ -2,6 +2,16 @@
 
 use std::fmt;
 
+/// A number as a message shows it: plain in the usual range, in exponent form beyond it
+/// (Rust's plain form of 1e300 has 301 digits).
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A value outside its declared range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RangeError {
@@ -14,11 +24,11 @@ pub struct RangeError {
 
 impl fmt::Display for RangeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {} {}", self.name, self.value, self.reason)?;
+        write!(f, "{} = {} {}", self.name, num(self.value), self.reason)?;
         match (self.lo.is_finite(), self.hi.is_finite()) {
-            (true, true) => write!(f, " (allowed: [{}, {}])", self.lo, self.hi),
-            (true, false) => write!(f, " (allowed: >= {})", self.lo),
-            (false, true) => write!(f, " (allowed: <= {})", self.hi),
+            (true, true) => write!(f, " (allowed: [{}, {}])", num(self.lo), num(self.hi)),
+            (true, false) => write!(f, " (allowed: >= {})", num(self.lo)),
+            (false, true) => write!(f, " (allowed: <= {})", num(self.hi)),
             (false, false) => Ok(()),
         }
     }
@@ -52,6 +62,8 @@ pub enum ModelError {
     NonFinite { what: &'static str, t: f64 },
     /// The static equilibrium could not be found.
     Equilibrium { reason: String },
+    /// A restored FMU state does not hang together.
+    CorruptState { what: String },
 }
 
 impl fmt::Display for ModelError {
@@ -62,7 +74,16 @@ impl fmt::Display for ModelError {
                 name,
                 value,
                 reason,
-            } => write!(f, "{name} = {value}: {reason}"),
+            } if value.is_nan() => {
+                write!(f, "{name}: {reason}")
+            }
+            ModelError::Inconsistent {
+                name,
+                value,
+                reason,
+            } => {
+                write!(f, "{name} = {}: {reason}", num(*value))
+            }
             ModelError::GasSingular {
                 corner,
                 t,
@@ -83,6 +104,7 @@ impl fmt::Display for ModelError {
                 )
             }
             ModelError::Equilibrium { reason } => write!(f, "no static equilibrium: {reason}"),
+            ModelError::CorruptState { what } => write!(f, "the FMU state is inconsistent: {what}"),
         }
     }
 }

@@ -299,7 +299,11 @@ impl InternalRoad {
         } else {
             loop {
                 let next_front = (pa as u64 + 1) as f64;
-                let next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
+                let mut next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
+                // On a rear knot, rounding can give back `pa` itself: the knot after it is due.
+                if next_rear <= pa {
+                    next_rear += 1.0;
+                }
                 let pb = next_front.min(next_rear);
                 if pb >= pf1 {
                     break;
@@ -325,7 +329,37 @@ impl InternalRoad {
         [zf, zb]
     }
 
-    pub fn is_consistent(&self) -> bool {
+    /// Whether a restored road is the one its parameters give (`fresh`), read up to time `t`:
+    /// the same geometry and profiles, with the samples generated so far where a run to `t`
+    /// leaves them. So a corrupted position cannot make the next step generate without end
+    /// or read samples outside the window.
+    pub fn is_consistent_with(&self, fresh: &InternalRoad, t: f64) -> bool {
+        let same = self.track == fresh.track
+            && self.p0 == fresh.p0
+            && self.rate == fresh.rate
+            && self.delay == fresh.delay
+            && self.t_start == fresh.t_start
+            && self.rear.is_some() == fresh.rear.is_some();
+        if !(same && self.is_consistent()) {
+            return false;
+        }
+        let pf = self.p0 + self.rate * (t - self.t_start);
+        let ok = |p: &Profile, f: &Profile| {
+            p.phi == f.phi
+                && p.innovation == f.innovation
+                && p.ring.len() == f.ring.len()
+                && (p.generated as f64) <= pf + 3.0
+                && p.generated as f64 + p.ring.len() as f64 >= pf - self.delay + 1.0
+        };
+        ok(&self.front, &fresh.front)
+            && self
+                .rear
+                .as_ref()
+                .zip(fresh.rear.as_ref())
+                .is_none_or(|(r, f)| ok(r, f))
+    }
+
+    fn is_consistent(&self) -> bool {
         self.front.is_consistent()
             && self.rear.as_ref().is_none_or(Profile::is_consistent)
             && (self.track == RearTrack::Independent) == self.rear.is_some()
@@ -594,6 +628,56 @@ mod tests {
         }
         for k in (0..=10_000).step_by(997) {
             assert_eq!(b.at(k as f64 * 1e-3), fine[k]);
+        }
+    }
+
+    /// The step integrals against brute-force quadrature of the road itself, for a wheelbase
+    /// that is a whole number of samples and for ones that are not (the rear's knots then
+    /// fall between the front's).
+    #[test]
+    fn step_integrals_are_exact_for_any_wheelbase() {
+        for (a, track) in [
+            (1.8, RearTrack::Delayed),
+            (1.71, RearTrack::Delayed),
+            (1.7137, RearTrack::Delayed),
+            (1.8, RearTrack::Independent),
+        ] {
+            let p = Params {
+                a,
+                rear_track: track,
+                ..Params::default()
+            };
+            let mut road = InternalRoad::new(&p, 0.0, p.dt);
+            let mut brute = InternalRoad::new(&p, 0.0, p.dt);
+            let mut t = 0.0;
+            for k in 0..400 {
+                let h = if k % 7 == 3 { 0.0013 } else { p.dt };
+                let (z0, z1) = (road.at(t).zr, road.at(t + h).zr);
+                let got = road.integrals(t, t + h, z0, z1);
+                let n = 20_000;
+                let mut want = RoadIntegrals::default();
+                for j in 0..n {
+                    let (ta, tb) = (h * j as f64 / n as f64, h * (j + 1) as f64 / n as f64);
+                    let (za, zb) = (brute.at(t + ta).zr, brute.at(t + tb).zr);
+                    want.add_piece(ta, tb, za, zb);
+                }
+                for w in 0..2 {
+                    for m in 0..3 {
+                        let scale = want.i[w][0].abs().max(1e-6) * h.powi(m as i32);
+                        assert!(
+                            (got.i[w][m] - want.i[w][m]).abs() < 1e-6 * scale,
+                            "a {a}, step {k}, wheel {w}, moment {m}"
+                        );
+                    }
+                }
+                for q in 0..3 {
+                    assert!(
+                        (got.q[q] - want.q[q]).abs() < 1e-6 * want.q[q].abs().max(1e-12),
+                        "a {a}, step {k}, q{q}"
+                    );
+                }
+                t += h;
+            }
         }
     }
 

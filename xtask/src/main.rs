@@ -3,11 +3,15 @@
 //! - `fmu`: build the FMU in release mode and bundle `target/fmu/hpis.fmu`.
 //! - `test`: every test: `cargo test`, then the `.fmu` and the pytest suites of `fmu-tests/`
 //!   in a Python virtual environment this task creates under `target/`.
+//! - `robust`: the robustness checks that are not `cargo test` (valgrind, RSS, fuzzing,
+//!   AddressSanitizer; ROBUSTNESS.md). `test` runs them too.
 //! - `readme`: refresh the README's variable table from the variable table.
 //! - `study`: the paper's optimisation study (see `study.rs`).
 
 mod fmu;
 mod python;
+mod robust;
+mod study;
 
 use std::process::ExitCode;
 
@@ -18,8 +22,15 @@ fn main() -> ExitCode {
         Some("test") => test(&args[1..]),
         Some("readme") => fmu::readme(false),
         Some("check-readme") => fmu::readme(true),
+        Some("robust") => robust::run(),
+        Some("study") => study::run(&args[1..]),
+        Some("calibrate") => study::calibrate(&args[1..]),
+        Some("study-evidence") => study::evidence(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <fmu | test [pytest args] | readme | check-readme>");
+            eprintln!(
+                "usage: cargo xtask <fmu | test [pytest args] | robust | readme | check-readme | \
+                 study [options] | calibrate [options] | study-evidence [options]>"
+            );
             return ExitCode::from(2);
         }
     };
@@ -67,5 +78,6 @@ fn test(pytest_args: &[String]) -> Result<(), String> {
         .env("HPIS_FMU", &fmu)
         .args(["-m", "pytest", "fmu-tests", "-q", "-ra"])
         .args(pytest_args);
-    run(&mut cmd)
+    run(&mut cmd)?;
+    robust::run()
 }
