@@ -153,8 +153,8 @@ fn next_down(x: f64) -> f64 {
     -next_up(-x)
 }
 
-/// Table-valid extreme values that make fmi2ExitInitializationMode spin forever (BUG-1): not
-/// run by the green test.
+/// Table-valid extreme values that made fmi2ExitInitializationMode spin forever (BUG-1, fixed):
+/// the regression test runs them all under a deadline.
 const HANGS: &[(&str, f64)] = &[
     ("c1", 1e300),
     ("c1", f64::MAX),
@@ -181,10 +181,6 @@ const HANGS: &[(&str, f64)] = &[
     ("c_stop", 1e300),
     ("c_stop", f64::MAX),
 ];
-
-fn is_hang(v: &VarInfo, x: V) -> bool {
-    matches!(x, V::R(x) if HANGS.iter().any(|(n, h)| *n == v.name && h.to_bits() == x.to_bits()))
-}
 
 /// Sets `v = x` on a fresh instance, then initializes and steps 0.5 s. The outcome, as text.
 fn outcome(v: &'static VarInfo, x: V) -> String {
@@ -508,7 +504,7 @@ fn every_parameter_value_has_its_documented_outcome() {
     }
     println!(
         "robust_faults: {refused} table-invalid parameter values refused, {valid} table-valid \
-         extremes checked against the table, {} known hangs skipped",
+         extremes checked against the table ({} of them hung before BUG-1's fix)",
         HANGS.len()
     );
     assert!(
