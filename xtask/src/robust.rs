@@ -257,14 +257,7 @@ fn fuzz() -> Result<Vec<String>, String> {
             .status()
             .is_ok_and(|s| s.success())
     };
-    // rustup's proxy reads `+nightly`; a plain cargo does not know it.
-    let nightly = Command::new("cargo")
-        .args(["+nightly", "--version"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !nightly {
+    if !has_nightly() {
         return Ok(vec![
             "fuzz: skipped (no nightly toolchain: `rustup toolchain install nightly`)".into(),
         ]);
@@ -324,7 +317,23 @@ fn fuzz() -> Result<Vec<String>, String> {
     Ok(lines)
 }
 
+/// Whether the nightly toolchain is there (rustup's proxy reads `+nightly`; a plain cargo
+/// does not know it).
+fn has_nightly() -> bool {
+    Command::new("cargo")
+        .args(["+nightly", "--version"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 fn asan() -> Result<String, String> {
+    if !has_nightly() {
+        return Ok(
+            "asan: skipped (no nightly toolchain: `rustup toolchain install nightly`)".into(),
+        );
+    }
     let started = Instant::now();
     let host = Command::new("rustc")
         .args(["+nightly", "-vV"])
