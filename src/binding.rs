@@ -228,8 +228,8 @@ impl Model for Hpis {
         on_event: Option<&mut dyn FnMut(String)>,
     ) -> Result<(), Failure> {
         let sim = self.sim()?;
-        let steps = h / sim.params().dt;
-        if steps > MAX_STEPS_PER_CALL {
+        if h > MAX_STEPS_PER_CALL * sim.params().dt {
+            let steps = h / sim.params().dt;
             return Err(format!(
                 "communicationStepSize = {h} s needs {steps:.3e} internal steps of dt = {} s \
                  (at most {MAX_STEPS_PER_CALL:.0e} per call): split it, or raise dt",

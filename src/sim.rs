@@ -318,7 +318,12 @@ impl Simulation {
                 None => self.eval_now::<L>()?,
             };
             self.watch(&now.forces, on_event);
-            let road = self.road.step(self.t, t_next, &now.road);
+            let road = self.road.step(
+                self.t,
+                t_next,
+                &now.road,
+                self.derived.veh.has_tyre_damping(),
+            );
             let veh = &self.derived.veh;
             let partial;
             let coef = if (h - dt).abs() <= eps {

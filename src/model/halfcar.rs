@@ -275,6 +275,11 @@ impl Vehicle {
         c
     }
 
+    /// Whether the tyres damp (then the road's velocity matters, not only its height).
+    pub fn has_tyre_damping(&self) -> bool {
+        self.ct != [0.0; 2]
+    }
+
     /// The static loads the struts carry (from the body's weight alone).
     pub fn static_strut_loads(&self) -> [f64; 2] {
         let w = self.weight[0];

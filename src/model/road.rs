@@ -425,27 +425,31 @@ impl Road {
     /// What an internal step over `[t0, t1]` needs of the road, given the exact road `r0`
     /// at `t0` (which the first stage, the outputs and the events use).
     #[inline]
-    pub fn step(&mut self, t0: f64, t1: f64, r0: &RoadSample) -> StepRoad {
+    pub fn step(&mut self, t0: f64, t1: f64, r0: &RoadSample, slopes: bool) -> StepRoad {
         let h = t1 - t0;
         let end = self.at(t1);
         let integrals = match self {
             Road::Internal(road) => road.integrals(t0, t1, r0.zr, end.zr),
             Road::External(_) => RoadIntegrals::linear(r0.zr, end.zr, h),
         };
+        let inv = StepInverse::new(h);
         let mut stages = [RoadSample::default(); 3];
         for w in 0..2 {
-            let z = matched(h, r0.zr[w], integrals.moments(w, h));
-            // zr' by parts: int (h-t)^k zr' dt = (k = 0: z(h)) - h^k z(0) + k int (h-t)^(k-1) zr dt.
-            let [m0, m1, _] = integrals.moments(w, h);
+            let [m0, m1, m2] = integrals.moments(w, h);
             let z0 = r0.zr[w];
-            let v = matched(
-                h,
-                r0.zrd[w],
-                [end.zr[w] - z0, m0 - h * z0, 2.0 * m1 - h * h * z0],
-            );
+            let z = inv.matched(z0, [m0, m1, m2]);
             for s in 0..3 {
                 stages[s].zr[w] = z[s];
-                stages[s].zrd[w] = v[s];
+            }
+            if slopes {
+                // zr' by parts: int (h-t)^k zr' dt = (k = 0: z(h)) - h^k z(0) + k int (h-t)^(k-1) zr dt.
+                let v = inv.matched(
+                    r0.zrd[w],
+                    [end.zr[w] - z0, m0 - h * z0, 2.0 * m1 - h * h * z0],
+                );
+                for s in 0..3 {
+                    stages[s].zrd[w] = v[s];
+                }
             }
         }
         StepRoad {
@@ -453,6 +457,42 @@ impl Road {
             end,
             integrals,
         }
+    }
+}
+
+/// `6/h`, `6/h^2`, `6/h^3` of one step: one division instead of a dozen.
+struct StepInverse {
+    k1: f64,
+    k2: f64,
+    k3: f64,
+}
+
+impl StepInverse {
+    #[inline(always)]
+    fn new(h: f64) -> Self {
+        let i = 1.0 / h;
+        StepInverse {
+            k1: 6.0 * i,
+            k2: 6.0 * i * i,
+            k3: 6.0 * i * i * i,
+        }
+    }
+
+    /// Stage values `[r2, r3, r4]` for an RK4 step with the forcing's exact start value `r0`
+    /// and its moments `M_k = int (h - tau)^k r dtau` over the step.
+    ///
+    /// The internal road is rough: linear between samples, with a kink at every sample, so
+    /// its point values at the stage times misstate what the wheel integrates. For a linear
+    /// system `y' = A y + B r(t)`, RK4's result depends on `r` only through
+    /// `h/6 (r0 + 2 r2 + 2 r3 + r4)`, `h^2/6 (r0 + r2 + r3)` and `h^3/6 (r0 + r2)` at orders
+    /// `A^0, A^1, A^2`, where the exact solution has `M_0, M_1, M_2`. Matching them makes the
+    /// step exact in the forcing to that order whatever the road's roughness. For a road
+    /// linear over the step they are the plain stage values.
+    #[inline(always)]
+    fn matched(&self, r0: f64, [m0, m1, m2]: [f64; 3]) -> [f64; 3] {
+        let r2 = self.k3 * m2 - r0;
+        let sum23 = self.k2 * m1 - r0;
+        [r2, sum23 - r2, self.k1 * m0 - r0 - 2.0 * sum23]
     }
 }
 
@@ -513,25 +553,6 @@ impl RoadIntegrals {
         let [i0, i1, i2] = self.i[w];
         [i0, h * i0 - i1, h * h * i0 - 2.0 * h * i1 + i2]
     }
-}
-
-/// Stage values `[r2, r3, r4]` for an RK4 step with the forcing's exact start value `r0` and
-/// its moments `M_k = int (h - tau)^k r dtau` over the step.
-///
-/// The internal road is rough: linear between samples, with a kink at every sample, so its
-/// point values at the stage times misstate what the wheel integrates. For a linear system
-/// `y' = A y + B r(t)`, RK4's result depends on `r` only through `h/6 (r0 + 2 r2 + 2 r3 + r4)`,
-/// `h^2/6 (r0 + r2 + r3)` and `h^3/6 (r0 + r2)` at orders `A^0, A^1, A^2`, where the exact
-/// solution has `M_0, M_1, M_2`. Matching them makes the step exact in the forcing to that
-/// order whatever the road's roughness. For a road linear over the step they are the plain
-/// stage values.
-#[inline(always)]
-fn matched(h: f64, r0: f64, [m0, m1, m2]: [f64; 3]) -> [f64; 3] {
-    let r2 = 6.0 * m2 / (h * h * h) - r0;
-    let sum23 = 6.0 * m1 / (h * h) - r0;
-    let r3 = sum23 - r2;
-    let r4 = 6.0 * m0 / h - r0 - 2.0 * sum23;
-    [r2, r3, r4]
 }
 
 #[cfg(test)]
