@@ -67,11 +67,13 @@ pub fn root() -> std::path::PathBuf {
 
 fn test(pytest_args: &[String]) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    // The .fmu first: the importer's tests drive the real one too.
+    let fmu = fmu::build()?;
     run(std::process::Command::new(&cargo)
         .current_dir(root())
+        .env("HPIS_FMU", &fmu)
         .args(["test", "--workspace"]))?;
     fmu::readme(true)?;
-    let fmu = fmu::build()?;
     let py = python::venv()?;
     let mut cmd = std::process::Command::new(py);
     cmd.current_dir(root())
