@@ -5,9 +5,11 @@
 //!   in a Python virtual environment this task creates under `target/`.
 //! - `robust`: the robustness checks that are not `cargo test` (valgrind, RSS, fuzzing,
 //!   AddressSanitizer; ROBUSTNESS.md). `test` runs them too.
+//! - `bench`: the benchmarks of BENCHMARKS.md (not part of `test`: speed is measured here).
 //! - `readme`: refresh the README's variable table from the variable table.
 //! - `study`: the paper's optimisation study (see `study.rs`).
 
+mod bench;
 mod fmu;
 mod python;
 mod robust;
@@ -23,13 +25,15 @@ fn main() -> ExitCode {
         Some("readme") => fmu::readme(false),
         Some("check-readme") => fmu::readme(true),
         Some("robust") => robust::run(),
+        Some("bench") => bench::run(&args[1..]),
         Some("study") => study::run(&args[1..]),
         Some("calibrate") => study::calibrate(&args[1..]),
         Some("study-evidence") => study::evidence(&args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask <fmu | test [pytest args] | robust | readme | check-readme | \
-                 study [options] | calibrate [options] | study-evidence [options]>"
+                "usage: cargo xtask <study [options] | test [pytest args] | fmu | robust | \
+                 bench [options] | calibrate [options] | study-evidence [options] | readme | \
+                 check-readme>"
             );
             return ExitCode::from(2);
         }
