@@ -154,6 +154,9 @@ pub struct Simulation {
     derived: Derived,
     #[serde(skip)]
     now: Option<AtNow>,
+    /// The S2 coefficients of the last step shorter than dt, and its length.
+    #[serde(skip)]
+    partial: Option<(f64, [BranchCoef; 2])>,
 }
 
 impl Simulation {
@@ -196,6 +199,7 @@ impl Simulation {
             lifted: [false; 2],
             derived,
             now: None,
+            partial: None,
         })
     }
 
@@ -253,6 +257,7 @@ impl Simulation {
         self.derived.veh = veh;
         self.params = p;
         self.now = None;
+        self.partial = None;
         Ok(())
     }
 
@@ -324,13 +329,16 @@ impl Simulation {
                 &now.road,
                 self.derived.veh.has_tyre_damping(),
             );
+            // A step shorter than dt (at a communication point) needs its own S2 coefficients;
+            // masters repeat the same short step, so the last ones are kept (exact h only, so
+            // a restored state continues bit for bit).
+            if L == S2 && (h - dt).abs() > eps && self.partial.is_none_or(|(hp, _)| hp != h) {
+                self.partial = Some((h, BranchCoef::for_vehicle(&self.derived.veh, h)));
+            }
             let veh = &self.derived.veh;
-            let partial;
-            let coef = if (h - dt).abs() <= eps {
-                &self.derived.coef
-            } else {
-                partial = BranchCoef::for_vehicle(veh, h);
-                &partial
+            let coef = match self.partial {
+                Some((hp, ref c)) if L == S2 && hp == h => c,
+                _ => &self.derived.coef,
             };
             let y = step(&InLayout::<L>(veh), coef, &self.y, &now.k1, h, &road.stages)
                 .map_err(|f| self.fault(f, t_next))?;

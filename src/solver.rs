@@ -59,12 +59,15 @@ pub fn phi123(z: f64) -> [f64; 3] {
     if z.abs() < 1.0 {
         let mut out = [0.0; 3];
         for (k, o) in out.iter_mut().enumerate() {
-            // sum_{j>=0} z^j/(j+k+1)!
-            let mut term = 1.0 / factorial(k + 1);
+            // sum_{j>=0} z^j/(j+k+1)!, until the terms no longer count.
+            let mut term = [1.0, 0.5, 1.0 / 6.0][k];
             let mut sum = term;
-            for j in 1..25 {
+            for j in 1..30 {
                 term *= z / (j + k + 1) as f64;
                 sum += term;
+                if term.abs() <= 1e-17 * sum.abs() {
+                    break;
+                }
             }
             *o = sum;
         }
@@ -75,10 +78,6 @@ pub fn phi123(z: f64) -> [f64; 3] {
         let p3 = (p2 - 0.5) / z;
         [p1, p2, p3]
     }
-}
-
-fn factorial(n: usize) -> f64 {
-    (1..=n).map(|i| i as f64).product()
 }
 
 /// ETDRK4 coefficients of one branch for one step length.
