@@ -29,6 +29,8 @@ pub struct Hpis {
     start_time: f64,
     /// Built from `params` on demand; `None` while parameters may still change.
     sim: Option<Simulation>,
+    /// From fmi2SetupExperiment: the road up to it is shared with the process's other runs.
+    stop_time: Option<f64>,
 }
 
 /// The most internal steps one fmi2DoStep may take: beyond it, a typo in the step size would
@@ -37,7 +39,19 @@ const MAX_STEPS_PER_CALL: f64 = 1e9;
 
 impl Hpis {
     /// The simulation, built from the current parameters if it is not there yet.
+    #[inline]
     fn sim(&mut self) -> Result<&mut Simulation, Failure> {
+        if self.sim.is_none() {
+            return self.build_sim();
+        }
+        Ok(self.sim.as_mut().expect("checked"))
+    }
+
+    /// The slow path of [`sim`](Self::sim), kept out of line: every fmi2DoStep goes through
+    /// the fast one.
+    #[cold]
+    #[inline(never)]
+    fn build_sim(&mut self) -> Result<&mut Simulation, Failure> {
         if self.sim.is_none() {
             let sim = Simulation::new(self.params.clone(), self.start_time, &self.inputs)
                 .map_err(|e| e.to_string())?;
@@ -95,6 +109,7 @@ impl Model for Hpis {
             input_slopes: [0.0; 2],
             start_time: 0.0,
             sim: None,
+            stop_time: None,
         }
     }
 
@@ -211,13 +226,18 @@ impl Model for Hpis {
         }
     }
 
-    fn setup_experiment(&mut self, start: f64, _stop: Option<f64>) {
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) {
         self.start_time = start;
+        self.stop_time = stop;
         self.sim = None;
     }
 
     fn exit_initialization(&mut self) -> Result<(), Failure> {
-        self.sim()?;
+        let stop = self.stop_time;
+        let sim = self.sim()?;
+        if let Some(stop) = stop {
+            sim.share_road(stop);
+        }
         self.push_inputs()
     }
 
@@ -264,6 +284,11 @@ impl Model for Hpis {
                 return Err("the FMU state's parameters disagree with its simulation".into());
             }
             sim.rebuild().map_err(|e| e.to_string())?;
+            // A deserialized road generates its own samples; reading the shared ones again
+            // gives the same (an untrusted stop time only sizes what is shared, within the cap).
+            if let Some(stop) = self.stop_time {
+                sim.share_road(stop);
+            }
         }
         Ok(())
     }

@@ -53,6 +53,11 @@ fn couplings(veh: &Vehicle) -> Couplings {
     std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]))
 }
 
+/// Whether some index, in some contact state, follows both wheels' roads directly.
+fn couples_both(c: &Couplings) -> bool {
+    c.iter().flatten().any(|[c0, c1]| *c0 != 0.0 && *c1 != 0.0)
+}
+
 impl RunningRms {
     #[inline]
     fn add_step(
@@ -116,6 +121,9 @@ struct Derived {
     veh: Vehicle,
     coef: [BranchCoef; 2],
     couplings: Couplings,
+    /// Whether an index couples to both wheels' roads (S1): then the step's road integrals
+    /// include `int z_front z_rear`.
+    road_cross: bool,
     statics: Statics,
     /// Static `q` on a flat road: the reference of the heave and pitch outputs.
     q_flat: [f64; 4],
@@ -125,8 +133,10 @@ impl Default for Derived {
     fn default() -> Self {
         let p = Params::default();
         let veh = Vehicle::new(&p);
+        let couplings = couplings(&veh);
         Derived {
-            couplings: couplings(&veh),
+            road_cross: couples_both(&couplings),
+            couplings,
             veh,
             coef: [BranchCoef::INACTIVE; 2],
             statics: Statics::default(),
@@ -154,9 +164,38 @@ pub struct Simulation {
     derived: Derived,
     #[serde(skip)]
     now: Option<AtNow>,
-    /// The S2 coefficients of the last step shorter than dt, and its length.
+    /// The S2 coefficients of the last few step lengths shorter than dt.
     #[serde(skip)]
-    partial: Option<(f64, [BranchCoef; 2])>,
+    partial: PartialCoefs,
+}
+
+/// How many step lengths shorter than dt keep their S2 coefficients.
+const PARTIAL_LENGTHS: usize = 8;
+
+/// S2 coefficients for steps shorter than dt (at communication points), by exact length. A
+/// master's communication points cut internal steps into lengths that differ in their last bits
+/// (`0.001` comes back as `t_next - t` with a few different roundings), so one entry would keep
+/// missing; a restored state recomputes them for the same exact lengths, bit for bit.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct PartialCoefs {
+    h: [f64; PARTIAL_LENGTHS],
+    coef: [[BranchCoef; 2]; PARTIAL_LENGTHS],
+    len: usize,
+    next: usize,
+}
+
+impl PartialCoefs {
+    fn get(&mut self, h: f64, veh: &Vehicle) -> [BranchCoef; 2] {
+        if let Some(i) = self.h[..self.len].iter().position(|&x| x == h) {
+            return self.coef[i];
+        }
+        let i = self.next;
+        self.h[i] = h;
+        self.coef[i] = BranchCoef::for_vehicle(veh, h);
+        self.next = (i + 1) % PARTIAL_LENGTHS;
+        self.len = (self.len + 1).min(PARTIAL_LENGTHS);
+        self.coef[i]
+    }
 }
 
 impl Simulation {
@@ -199,7 +238,7 @@ impl Simulation {
             lifted: [false; 2],
             derived,
             now: None,
-            partial: None,
+            partial: PartialCoefs::default(),
         })
     }
 
@@ -254,11 +293,21 @@ impl Simulation {
         }
         self.derived.coef = BranchCoef::for_vehicle(&veh, p.dt);
         self.derived.couplings = couplings(&veh);
+        self.derived.road_cross = couples_both(&self.derived.couplings);
         self.derived.veh = veh;
         self.params = p;
         self.now = None;
-        self.partial = None;
+        self.partial = PartialCoefs::default();
         Ok(())
+    }
+
+    /// Shares the internal road up to `t_end` with every other simulation of the process on
+    /// the same road (see `model::road_cache`): for a master that knows its stop time, so that
+    /// repeated runs on one road generate it once. It changes no result.
+    pub fn share_road(&mut self, t_end: f64) {
+        if let Road::Internal(road) = &mut self.road {
+            road.share(t_end);
+        }
     }
 
     /// The external road from now on: `value` at the current time, ramped with `slope` [m/s].
@@ -328,18 +377,15 @@ impl Simulation {
                 t_next,
                 &now.road,
                 self.derived.veh.has_tyre_damping(),
+                self.derived.road_cross,
             );
-            // A step shorter than dt (at a communication point) needs its own S2 coefficients;
-            // masters repeat the same short step, so the last ones are kept (exact h only, so
-            // a restored state continues bit for bit).
-            if L == S2 && (h - dt).abs() > eps && self.partial.is_none_or(|(hp, _)| hp != h) {
-                self.partial = Some((h, BranchCoef::for_vehicle(&self.derived.veh, h)));
-            }
-            let veh = &self.derived.veh;
-            let coef = match self.partial {
-                Some((hp, ref c)) if L == S2 && hp == h => c,
-                _ => &self.derived.coef,
+            // A step shorter than dt (at a communication point) needs its own S2 coefficients.
+            let coef = if L == S2 && (h - dt).abs() > eps {
+                &self.partial.get(h, &self.derived.veh)
+            } else {
+                &self.derived.coef
             };
+            let veh = &self.derived.veh;
             let y = step(&InLayout::<L>(veh), coef, &self.y, &now.k1, h, &road.stages)
                 .map_err(|f| self.fault(f, t_next))?;
             if !y.iter().all(|v| v.is_finite()) {
@@ -643,8 +689,10 @@ fn derive(p: &Params) -> Result<Derived, ModelError> {
     };
     check_stability(p, &veh, x)?;
     let coef = BranchCoef::for_vehicle(&veh, p.dt);
+    let couplings = couplings(&veh);
     Ok(Derived {
-        couplings: couplings(&veh),
+        road_cross: couples_both(&couplings),
+        couplings,
         veh,
         coef,
         statics,

@@ -700,3 +700,42 @@ fn input_derivatives_ramp_the_road_within_a_step() {
     assert_eq!(r, Status::Error);
     assert!(f.last_log().contains("order 2"));
 }
+
+/// With a stop time the road is read from the process's shared sequence (`road_cache`), and a
+/// second run on the same road does not generate it at all: neither may change a result, bit for
+/// bit, against an instance that generates its own road, and a state serialized while reading
+/// the shared road continues exactly in an instance that generates its own.
+#[test]
+fn a_shared_road_changes_no_result_and_no_state() {
+    let vrs: Vec<u32> = (100..106).chain(110..116).chain(120..132).collect();
+    let outputs = |fmu: &Fmu| {
+        let v = fmu.get_real(&vrs).unwrap();
+        v.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
+    let run = |stop: Option<f64>, track: i32| {
+        let fmu = Fmu::new("shared-road");
+        assert_eq!(fmu.set_real(&[vr::ROAD_DS], &[0.0025]), Status::Ok);
+        assert_eq!(fmu.set_integer(&[vr::REAR_TRACK], &[track]), Status::Ok);
+        assert_eq!(fmu.setup(0.0, stop), Status::Ok);
+        assert_eq!(fmu.enter(), Status::Ok);
+        assert_eq!(fmu.exit(), Status::Ok);
+        assert_eq!(fmu.run(0.0, 3.7, 0.01), Status::Ok, "{:?}", fmu.take_log());
+        let s = fmu.get_state();
+        let bytes = fmu.serialize(s);
+        assert_eq!(fmu.run(3.7, 6.0, 0.01), Status::Ok, "{:?}", fmu.take_log());
+        (bytes, outputs(&fmu))
+    };
+    for track in [1, 2, 3] {
+        let own = run(None, track);
+        let first = run(Some(6.0), track);
+        let second = run(Some(6.0), track);
+        assert!(first.0 == second.0, "track {track}: states differ");
+        assert_eq!(own.1, first.1, "track {track}");
+        assert_eq!(own.1, second.1, "track {track}");
+        let restored = Fmu::new("restored");
+        let s = restored.deserialize(&first.0).expect("its own state");
+        assert_eq!(fmi2SetFMUstate(restored.c, s), Status::Ok);
+        assert_eq!(restored.run(3.7, 6.0, 0.01), Status::Ok);
+        assert_eq!(own.1, outputs(&restored), "track {track}: restored");
+    }
+}

@@ -93,6 +93,9 @@ struct Case {
     layout: i32,
     comm: f64,
     road_ds: Option<f64>,
+    /// The stop time given to fmi2SetupExperiment: with one, the road is read from the
+    /// process's shared sequence.
+    stop: Option<f64>,
 }
 
 /// Sets one case up, steps to `t_warm`, then counts the allocations of `n` more steps.
@@ -108,7 +111,9 @@ fn count(case: &Case, t_warm: f64, n: usize) -> (u64, u64, Vec<String>) {
             hpis::fmi2::types::Status::Ok
         );
     }
-    fmu.init();
+    assert_eq!(fmu.setup(0.0, case.stop), hpis::fmi2::types::Status::Ok);
+    assert_eq!(fmu.enter(), hpis::fmi2::types::Status::Ok);
+    assert_eq!(fmu.exit(), hpis::fmi2::types::Status::Ok);
     assert_eq!(
         fmu.run(0.0, t_warm, case.comm),
         hpis::fmi2::types::Status::Ok,
@@ -145,12 +150,13 @@ fn check(cases: &[Case]) {
         let (n, bytes, traces) = count(c, 3.0, 500);
         if n > 0 {
             failures.push(format!(
-                "layout {} at {} s communication steps{}: {n} allocations ({bytes} bytes) in 500 \
+                "layout {} at {} s communication steps{}{}: {n} allocations ({bytes} bytes) in 500 \
                  fmi2DoStep calls; the first ones:\n{}",
                 c.layout,
                 c.comm,
                 c.road_ds
                     .map_or(String::new(), |d| format!(", road_ds {d}")),
+                c.stop.map_or(String::new(), |s| format!(", stop time {s}")),
                 traces.join("\n")
             ));
         }
@@ -187,22 +193,39 @@ fn do_step_does_not_allocate_at_10_ms_steps() {
             layout: 1,
             comm: 0.01,
             road_ds: None,
+            stop: None,
         },
         Case {
             layout: 2,
             comm: 0.01,
             road_ds: None,
+            stop: None,
         },
         Case {
             layout: 3,
             comm: 0.01,
             road_ds: None,
+            stop: None,
         },
         // The kernel's road (10 times as many samples per step).
         Case {
             layout: 3,
             comm: 0.01,
             road_ds: Some(0.0025),
+            stop: None,
+        },
+        // The same with a stop time: the road comes from the shared sequence.
+        Case {
+            layout: 3,
+            comm: 0.01,
+            road_ds: Some(0.0025),
+            stop: Some(8.0),
+        },
+        Case {
+            layout: 2,
+            comm: 0.01,
+            road_ds: None,
+            stop: Some(8.0),
         },
     ]);
 }
@@ -215,16 +238,19 @@ fn do_step_does_not_allocate_when_steps_split_the_internal_step() {
             layout: 1,
             comm: 0.001,
             road_ds: None,
+            stop: None,
         },
         Case {
             layout: 2,
             comm: 0.001,
             road_ds: None,
+            stop: None,
         },
         Case {
             layout: 3,
             comm: 0.001,
             road_ds: None,
+            stop: None,
         },
     ]);
 }

@@ -720,7 +720,7 @@ fn known_bug_ranges_are_found_in_every_internal_road_state() {
         assert_eq!(r.len(), 2, "{name}: {r:?}");
         let road = r[1].len();
         assert!(
-            (2000..6000).contains(&road),
+            (2000..10000).contains(&road),
             "{name}: road block {road} bytes"
         );
     }
@@ -808,12 +808,12 @@ fn regression_crafted_state_road_window_reads_evicted_samples() {
     let r = rate_offset(&p);
     p[r - 8..r].copy_from_slice(&(-5f64).to_le_bytes());
     crafted_must_be_refused_or_step(p, 2.5);
-    // The ring (256 samples, varint length 0x80 0x02) ends with the rear-profile tag and the
+    // The ring (512 samples, varint length 0x80 0x04) ends with the rear-profile tag and the
     // track tag before p0.
     let (_, p) = state_at_2_5();
     let end = r - 8 - 2;
-    let start = end - 256 * 8;
-    assert_eq!(&p[start - 2..start], &[0x80, 0x02]);
+    let start = end - 512 * 8;
+    assert_eq!(&p[start - 2..start], &[0x80, 0x04]);
     let mut q = p[..start - 2].to_vec();
     q.push(1);
     q.extend_from_slice(&p[start..start + 8]);

@@ -217,10 +217,17 @@ impl<M: Model> Instance<M> {
     }
 
     /// Refuses a call the state machine does not allow now.
+    #[inline]
     pub fn check(&mut self, function: &str, mask: u16) -> Result<(), Status> {
         if mask & self.state.bit() != 0 {
             return Ok(());
         }
+        self.refuse(function)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, function: &str) -> Result<(), Status> {
         let now = self.state.name();
         let msg = match self.state {
             FsmState::Fatal => "the instance is in the Fatal state after an internal error; only fmi2FreeInstance is allowed".to_string(),

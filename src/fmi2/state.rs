@@ -17,7 +17,7 @@ use super::model::Model;
 use serde::{Deserialize, Serialize};
 
 const MAGIC: &[u8; 8] = b"HPIS-FMU";
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 
 /// Where in FMI's state machine a snapshot was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -4,5 +4,6 @@
 pub mod error;
 pub mod halfcar;
 pub mod road;
+pub mod road_cache;
 pub mod strut;
 pub mod types;

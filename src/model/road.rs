@@ -10,8 +10,10 @@
 //! Random numbers: xoshiro256+ seeded by splitmix64, normals by Marsaglia's polar method: the
 //! same generator as `shared/bench/hpis_ck.c`, so at `ds = u*dt0` both see the same road.
 
+use super::road_cache::{self, BLOCK, Key, Sequence};
 use super::types::{Params, RearTrack, RoadClass, RoadSource};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// ISO 8608 reference spatial frequency [1/m].
 pub const N0: f64 = 0.1;
@@ -90,6 +92,47 @@ impl PolarNormal {
         }
     }
 
+    /// `n` normals, the same as `n` calls of [`sample`](Self::sample) give, a pair per
+    /// accepted point without the round trip through `spare`.
+    #[inline(always)]
+    pub fn fill(&mut self, n: usize, mut put: impl FnMut(f64)) {
+        let mut left = n;
+        if left > 0
+            && let Some(s) = self.spare.take()
+        {
+            put(s);
+            left -= 1;
+        }
+        // In batches: first the accepted points, found without a branch per candidate (the
+        // polar method rejects one in five, at random, which a branch predictor cannot learn),
+        // then their logarithms and square roots, independent of one another. The same
+        // candidates are drawn and the same operations done as one pair at a time.
+        const BATCH: usize = 64;
+        let (mut us, mut vs, mut qs) = ([0.0; BATCH + 1], [0.0; BATCH + 1], [0.0; BATCH + 1]);
+        while left >= 2 {
+            let want = (left / 2).min(BATCH);
+            let mut got = 0;
+            while got < want {
+                let u = 2.0 * self.rng.uniform() - 1.0;
+                let v = 2.0 * self.rng.uniform() - 1.0;
+                let q = u * u + v * v;
+                us[got] = u;
+                vs[got] = v;
+                qs[got] = q;
+                got += usize::from(q < 1.0 && q != 0.0);
+            }
+            for k in 0..want {
+                let f = (-2.0 * qs[k].ln() / qs[k]).sqrt();
+                put(us[k] * f);
+                put(vs[k] * f);
+            }
+            left -= 2 * want;
+        }
+        if left == 1 {
+            put(self.sample());
+        }
+    }
+
     #[inline]
     pub fn sample(&mut self) -> f64 {
         if let Some(s) = self.spare.take() {
@@ -108,48 +151,264 @@ impl PolarNormal {
     }
 }
 
-/// One road profile: the OU sequence, generated on demand into a ring buffer that holds the
-/// window the wheels can still reach (the wheelbase plus one step).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One road profile: the OU sequence, generated in blocks of [`BLOCK`] samples into a ring
+/// buffer that holds the window the wheels can still reach (the wheelbase, one step and one
+/// block), or read from a sequence shared through [`road_cache`] while that reaches.
+///
+/// Both ways give the same samples, and the same serialized form: a shared profile serializes
+/// as the ring its own generation would have left.
+#[derive(Clone, Debug)]
 pub struct Profile {
+    /// The generator's state after sample `generated - 1`.
     normal: PolarNormal,
+    seed: u64,
+    sigma: f64,
     phi: f64,
     innovation: f64,
-    /// Samples generated so far; the next one has this index.
+    /// Samples generated so far (a whole number of blocks); the next one has this index.
     generated: u64,
     ring: Vec<f64>,
+    /// When set, samples are read from here and `ring` and `normal` are stale.
+    shared: Option<Arc<Sequence>>,
+}
+
+/// A profile's samples as the hot loops read them: `z[i & mask]`.
+#[derive(Clone, Copy)]
+struct Window<'a> {
+    z: &'a [f64],
+    mask: u64,
+}
+
+impl Window<'_> {
+    #[inline(always)]
+    fn get(&self, i: u64) -> f64 {
+        self.z[(i & self.mask) as usize]
+    }
+}
+
+/// The serialized form of a [`Profile`] (its fields in order, the ring as generation leaves it).
+#[derive(Serialize, Deserialize)]
+struct ProfileState<'a> {
+    normal: PolarNormal,
+    seed: u64,
+    sigma: f64,
+    phi: f64,
+    innovation: f64,
+    generated: u64,
+    ring: std::borrow::Cow<'a, [f64]>,
+}
+
+impl Serialize for Profile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let (ring, normal) = self.as_generated();
+        ProfileState {
+            normal,
+            seed: self.seed,
+            sigma: self.sigma,
+            phi: self.phi,
+            innovation: self.innovation,
+            generated: self.generated,
+            ring,
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Profile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let st = ProfileState::deserialize(d)?;
+        Ok(Profile {
+            normal: st.normal,
+            seed: st.seed,
+            sigma: st.sigma,
+            phi: st.phi,
+            innovation: st.innovation,
+            generated: st.generated,
+            ring: st.ring.into_owned(),
+            shared: None,
+        })
+    }
+}
+
+impl PartialEq for Profile {
+    /// Equal when they would serialize alike: whether samples are shared does not matter.
+    fn eq(&self, other: &Self) -> bool {
+        self.seed == other.seed
+            && self.sigma.to_bits() == other.sigma.to_bits()
+            && self.phi.to_bits() == other.phi.to_bits()
+            && self.innovation.to_bits() == other.innovation.to_bits()
+            && self.generated == other.generated
+            && self.as_generated() == other.as_generated()
+    }
+}
+
+/// Generates the samples `first..first + BLOCK` after `prev` (sample `first - 1`; none for the
+/// first block), handing each to `put`.
+#[inline(always)]
+fn generate_block(
+    normal: &mut PolarNormal,
+    prev: Option<f64>,
+    [sigma, phi, innovation]: [f64; 3],
+    mut put: impl FnMut(u64, f64),
+) {
+    let mut k = 0;
+    let mut z = prev.unwrap_or(0.0);
+    let first = prev.is_none();
+    normal.fill(BLOCK as usize, |xi| {
+        z = if first && k == 0 {
+            sigma * xi
+        } else {
+            phi * z + innovation * xi
+        };
+        put(k, z);
+        k += 1;
+    });
+}
+
+/// The end of the block that holds sample `i`.
+#[inline(always)]
+fn block_end(i: u64) -> u64 {
+    (i / BLOCK + 1) * BLOCK
 }
 
 impl Profile {
     /// `capacity`: how many consecutive samples must stay addressable.
     pub fn new(seed: u64, sigma: f64, phi: f64, capacity: usize) -> Self {
-        let mut normal = PolarNormal::from_seed(seed);
-        let len = capacity.max(4).next_power_of_two();
-        let mut ring = vec![0.0; len];
-        ring[0] = sigma * normal.sample();
+        let len = (capacity.max(4) + BLOCK as usize).next_power_of_two();
         Profile {
-            normal,
+            normal: PolarNormal::from_seed(seed),
+            seed,
+            sigma,
             phi,
             innovation: sigma * (1.0 - phi * phi).sqrt(),
-            generated: 1,
-            ring,
+            generated: 0,
+            ring: vec![0.0; len],
+            shared: None,
         }
     }
 
-    #[inline]
-    fn mask(&self) -> u64 {
-        self.ring.len() as u64 - 1
+    fn key(&self) -> Key {
+        Key {
+            seed: self.seed,
+            sigma: self.sigma.to_bits(),
+            phi: self.phi.to_bits(),
+        }
     }
 
-    /// Generates samples up to and including `index`.
-    #[inline]
+    #[inline(always)]
+    fn coefficients(&self) -> [f64; 3] {
+        [self.sigma, self.phi, self.innovation]
+    }
+
+    #[inline(always)]
+    fn window(&self) -> Window<'_> {
+        match &self.shared {
+            Some(seq) => Window {
+                z: &seq.z,
+                mask: u64::MAX,
+            },
+            None => Window {
+                z: &self.ring,
+                mask: self.ring.len() as u64 - 1,
+            },
+        }
+    }
+
+    /// Reads the first `n` samples from the process's shared sequence of this profile,
+    /// generating and sharing it first if no simulation has yet (see [`road_cache`]). Longer
+    /// than [`road_cache::MAX_SAMPLES`]: the profile goes on generating its own.
+    pub fn share(&mut self, n: u64) {
+        let n = block_end(n.max(1) - 1);
+        if n > road_cache::MAX_SAMPLES || n < self.generated {
+            return;
+        }
+        if self.shared.as_ref().is_some_and(|s| s.z.len() as u64 >= n) {
+            return;
+        }
+        let key = self.key();
+        let seq = road_cache::get(&key, n).unwrap_or_else(|| {
+            let (mut z, mut after) = match road_cache::prefix(&key) {
+                Some(p) if (p.z.len() as u64) < n => (p.z.clone(), p.after.clone()),
+                _ => (Vec::new(), Vec::new()),
+            };
+            z.reserve(n as usize - z.len());
+            let mut normal = after
+                .last()
+                .cloned()
+                .unwrap_or_else(|| PolarNormal::from_seed(self.seed));
+            while (z.len() as u64) < n {
+                let prev = z.last().copied();
+                generate_block(&mut normal, prev, self.coefficients(), |_, v| z.push(v));
+                after.push(normal.clone());
+            }
+            let seq = Arc::new(Sequence { z, after });
+            road_cache::put(key, seq.clone());
+            seq
+        });
+        self.shared = Some(seq);
+    }
+
+    /// The ring and generator state as this profile's own generation leaves them.
+    fn as_generated(&self) -> (std::borrow::Cow<'_, [f64]>, PolarNormal) {
+        match &self.shared {
+            None => (std::borrow::Cow::Borrowed(&self.ring), self.normal.clone()),
+            Some(seq) => {
+                let mut ring = vec![0.0; self.ring.len()];
+                let normal = self.unshare_into(seq, &mut ring);
+                (std::borrow::Cow::Owned(ring), normal)
+            }
+        }
+    }
+
+    /// Writes into `ring` the window that generating `seq` up to `generated` leaves there, and
+    /// returns the generator's state at that point.
+    fn unshare_into(&self, seq: &Sequence, ring: &mut [f64]) -> PolarNormal {
+        let g = self.generated;
+        let mask = ring.len() as u64 - 1;
+        for i in g.saturating_sub(ring.len() as u64)..g {
+            ring[(i & mask) as usize] = seq.z[i as usize];
+        }
+        match g / BLOCK {
+            0 => PolarNormal::from_seed(self.seed),
+            b => seq.after[b as usize - 1].clone(),
+        }
+    }
+
+    /// Makes samples up to and including `index` available.
+    #[inline(always)]
     pub fn ensure(&mut self, index: u64) {
-        let mask = self.mask();
-        while self.generated <= index {
-            let prev = self.ring[((self.generated - 1) & mask) as usize];
-            let z = self.phi * prev + self.innovation * self.normal.sample();
-            self.ring[(self.generated & mask) as usize] = z;
-            self.generated += 1;
+        // Called several times a step; a new block is due every 256 samples.
+        if index >= self.generated {
+            self.extend(index);
+        }
+    }
+
+    #[inline(never)]
+    fn extend(&mut self, index: u64) {
+        let end = block_end(index);
+        if let Some(seq) = &self.shared {
+            if end <= seq.z.len() as u64 {
+                self.generated = end;
+                return;
+            }
+            // Past the shared sequence: generate from here on, from where it leaves off (in
+            // place: fmi2DoStep does not allocate).
+            if let Some(seq) = self.shared.take() {
+                let mut ring = std::mem::take(&mut self.ring);
+                self.normal = self.unshare_into(&seq, &mut ring);
+                self.ring = ring;
+            }
+        }
+        let mask = self.ring.len() as u64 - 1;
+        while self.generated < end {
+            let g = self.generated;
+            let prev = (g > 0).then(|| self.ring[((g - 1) & mask) as usize]);
+            let coefficients = self.coefficients();
+            let ring = &mut self.ring;
+            generate_block(&mut self.normal, prev, coefficients, |k, z| {
+                ring[((g + k) & mask) as usize] = z;
+            });
+            self.generated += BLOCK;
         }
     }
 
@@ -157,7 +416,7 @@ impl Profile {
     #[inline(always)]
     pub fn sample(&self, i: u64) -> f64 {
         debug_assert!(i < self.generated && i + self.ring.len() as u64 >= self.generated);
-        self.ring[(i & self.mask()) as usize]
+        self.window().get(i)
     }
 
     /// Value and slope (per sample) at fractional sample position `p >= 0`, linear between
@@ -174,17 +433,18 @@ impl Profile {
             i + self.ring.len() as u64 >= self.generated,
             "road sample {i} evicted"
         );
-        let mask = self.mask();
-        let z0 = self.ring[(i & mask) as usize];
-        let z1 = self.ring[((i + 1) & mask) as usize];
-        let dz = z1 - z0;
+        let w = self.window();
+        let z0 = w.get(i);
+        let dz = w.get(i + 1) - z0;
         (z0 + frac * dz, dz)
     }
 
     /// Structural sanity after deserialization of untrusted bytes.
     pub fn is_consistent(&self) -> bool {
         self.ring.len().is_power_of_two()
-            && self.generated >= 1
+            && self.ring.len() as u64 > BLOCK
+            && self.generated.is_multiple_of(BLOCK)
+            && self.sigma.is_finite()
             && self.phi.is_finite()
             && self.innovation.is_finite()
             && self.ring.iter().all(|z| z.is_finite())
@@ -235,6 +495,20 @@ impl InternalRoad {
         }
     }
 
+    /// Reads the road up to time `t_end` from the process's shared sequences
+    /// ([`Profile::share`]): a run on a road some earlier run has generated does not generate
+    /// it again. Results are the same either way.
+    pub fn share(&mut self, t_end: f64) {
+        let n = self.p0 + self.rate * (t_end - self.t_start) + 3.0;
+        if !(n.is_finite() && n > 0.0 && n <= road_cache::MAX_SAMPLES as f64) {
+            return;
+        }
+        self.front.share(n as u64);
+        if let Some(r) = self.rear.as_mut() {
+            r.share(n as u64);
+        }
+    }
+
     /// Road displacement and its time derivative under both wheels at time `t`.
     #[inline]
     pub fn at(&mut self, t: f64) -> RoadSample {
@@ -259,7 +533,14 @@ impl InternalRoad {
     /// rule on each such piece is exact for the (at most cubic) integrands. `z0` are the
     /// heights at `t0`.
     #[inline]
-    pub fn integrals(&mut self, t0: f64, t1: f64, z0: [f64; 2], z1: [f64; 2]) -> RoadIntegrals {
+    pub fn integrals(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        z0: [f64; 2],
+        z1: [f64; 2],
+        cross: bool,
+    ) -> RoadIntegrals {
         let h = t1 - t0;
         let mut out = RoadIntegrals::default();
         if self.rate * h < 1e-9 {
@@ -277,24 +558,56 @@ impl InternalRoad {
             _ => 0.0,
         };
         if shift == 0.0 {
-            // Both wheels' knots at whole front positions: read the samples directly.
+            // Both wheels' knots at whole front positions: the partial pieces at the ends by
+            // Simpson, the whole pieces between by their knot sums (`KnotSums`).
             let delay = self.delay as u64;
             self.front.ensure(pf1 as u64 + 1);
             if let Some(r) = self.rear.as_mut() {
                 r.ensure(pf1 as u64 + 1);
             }
-            let mut j = pa as u64 + 1;
-            while (j as f64) < pf1 {
-                let zf = self.front.sample(j);
-                let zb = match self.track {
-                    RearTrack::Delayed => self.front.sample(j - delay),
-                    RearTrack::Same => zf,
-                    RearTrack::Independent => self.rear.as_ref().map_or(zf, |r| r.sample(j)),
+            let first = pa as u64 + 1;
+            // The last knot strictly before `pf1`.
+            let mut last = pf1 as u64;
+            if last as f64 >= pf1 {
+                last = last.saturating_sub(1);
+            }
+            if last >= first {
+                let front = self.front.window();
+                let rear = match self.track {
+                    RearTrack::Independent => self.rear.as_ref().map_or(front, Profile::window),
+                    _ => front,
                 };
-                let pb = j as f64;
-                out.add_piece((pa - pf0) * inv_rate, (pb - pf0) * inv_rate, za, [zf, zb]);
-                (pa, za) = (pb, [zf, zb]);
-                j += 1;
+                // The rear wheel reads `rear` `lag` samples behind the front.
+                let lag = match self.track {
+                    RearTrack::Delayed => delay,
+                    _ => 0,
+                };
+                let heights = |j: u64| [front.get(j), rear.get(j - lag)];
+                let (ja, jb) = (heights(first), heights(last));
+                let (ta, tb) = (
+                    (first as f64 - pf0) * inv_rate,
+                    (last as f64 - pf0) * inv_rate,
+                );
+                out.add_piece(0.0, ta, za, ja);
+                if last - first >= FEW_PIECES {
+                    let sums = if cross {
+                        KnotSums::of::<true>(first, last, front, rear, lag)
+                    } else {
+                        KnotSums::of::<false>(first, last, front, rear, lag)
+                    };
+                    sums.add_to(&mut out, inv_rate, ta, tb, ja, jb);
+                } else {
+                    // A few pieces (the default road): Simpson on each is cheaper than the
+                    // sums' set-up.
+                    let (mut t, mut z) = (ta, ja);
+                    for j in first + 1..=last {
+                        let tj = (j as f64 - pf0) * inv_rate;
+                        let zj = heights(j);
+                        out.add_piece(t, tj, z, zj);
+                        (t, z) = (tj, zj);
+                    }
+                }
+                (pa, za) = (last as f64, jb);
             }
         } else {
             loop {
@@ -314,6 +627,9 @@ impl InternalRoad {
             }
         }
         out.add_piece((pa - pf0) * inv_rate, h, za, z1);
+        if !cross {
+            out.q[2] = 0.0;
+        }
         out
     }
 
@@ -347,8 +663,10 @@ impl InternalRoad {
         let ok = |p: &Profile, f: &Profile| {
             p.phi == f.phi
                 && p.innovation == f.innovation
+                && p.seed == f.seed
+                && p.sigma == f.sigma
                 && p.ring.len() == f.ring.len()
-                && (p.generated as f64) <= pf + 3.0
+                && (p.generated as f64) <= pf + 3.0 + BLOCK as f64
                 && p.generated as f64 + p.ring.len() as f64 >= pf - self.delay + 1.0
         };
         ok(&self.front, &fresh.front)
@@ -401,6 +719,8 @@ impl ExternalRoad {
 
 /// Where the wheels' road comes from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+// One per simulation: its size does not matter, an indirection on every road read would.
+#[allow(clippy::large_enum_variant)]
 pub enum Road {
     Internal(InternalRoad),
     External(ExternalRoad),
@@ -425,11 +745,20 @@ impl Road {
     /// What an internal step over `[t0, t1]` needs of the road, given the exact road `r0`
     /// at `t0` (which the first stage, the outputs and the events use).
     #[inline]
-    pub fn step(&mut self, t0: f64, t1: f64, r0: &RoadSample, slopes: bool) -> StepRoad {
+    /// `cross`: whether `int z_0 z_1` (`RoadIntegrals::q[2]`) is needed (an index that
+    /// couples to both wheels' roads); otherwise it is left at zero.
+    pub fn step(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        r0: &RoadSample,
+        slopes: bool,
+        cross: bool,
+    ) -> StepRoad {
         let h = t1 - t0;
         let end = self.at(t1);
         let integrals = match self {
-            Road::Internal(road) => road.integrals(t0, t1, r0.zr, end.zr),
+            Road::Internal(road) => road.integrals(t0, t1, r0.zr, end.zr, cross),
             Road::External(_) => RoadIntegrals::linear(r0.zr, end.zr, h),
         };
         let inv = StepInverse::new(h);
@@ -555,6 +884,201 @@ impl RoadIntegrals {
     }
 }
 
+/// Sums over the knots `first..=last` of both wheels' piecewise-linear roads, from which the
+/// whole pieces between them integrate in closed form: every interior knot carries a full hat
+/// function, the two end knots half of one. Some fifteen multiply-adds per knot where Simpson
+/// on each piece takes some sixty; the kernel road (2.5 mm) has forty knots per 10 ms step.
+struct KnotSums {
+    /// Per wheel: `sum z_m`, `sum m z_m`, `sum m^2 z_m` (`m` counts from `first`).
+    s: [[f64; 3]; 2],
+    /// `sum z0_m^2`, `sum z1_m^2`, `sum z0_m z1_m`.
+    p: [f64; 3],
+    /// Neighbour products: `2 sum z0_m z0_m+1`, `2 sum z1_m z1_m+1`,
+    /// `sum (z0_m z1_m+1 + z0_m+1 z1_m)`.
+    x: [f64; 3],
+}
+
+/// Two lanes, added and multiplied lane by lane: what LLVM keeps in one SSE2 register.
+#[derive(Clone, Copy)]
+#[repr(C, align(16))]
+struct F2([f64; 2]);
+
+impl std::ops::Add for F2 {
+    type Output = F2;
+    #[inline(always)]
+    fn add(self, o: F2) -> F2 {
+        F2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+
+impl std::ops::Mul for F2 {
+    type Output = F2;
+    #[inline(always)]
+    fn mul(self, o: F2) -> F2 {
+        F2([self.0[0] * o.0[0], self.0[1] * o.0[1]])
+    }
+}
+
+impl F2 {
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        self.0[0] + self.0[1]
+    }
+}
+
+/// Below this many whole pieces in a step, Simpson on each piece.
+const FEW_PIECES: u64 = 6;
+
+impl Window<'_> {
+    /// Calls `f(run, m)` for the contiguous runs of the ring that hold samples `j..j + n`, `m`
+    /// counting the samples before each run.
+    #[inline(always)]
+    fn runs(&self, mut j: u64, n: usize, mut f: impl FnMut(&[f64], usize)) {
+        let mut done = 0;
+        while done < n {
+            let i = (j & self.mask) as usize;
+            let run = (n - done).min(self.z.len() - i);
+            f(&self.z[i..i + run], done);
+            done += run;
+            j += run as u64;
+        }
+    }
+}
+
+/// One wheel's knot sums, lane-wise (lane 1 takes every other knot): `sum z`, `sum m z`,
+/// `sum m^2 z`, `sum z^2`, `sum z_m z_m+1`.
+#[derive(Clone, Copy)]
+struct WheelSums([F2; 5]);
+
+impl WheelSums {
+    /// Over knots `j..j + n` of `w` (`m` from 0).
+    #[inline(always)]
+    fn of(w: Window, j: u64, n: usize) -> Self {
+        // Every knot goes to the lane of its parity, in order, however the ring splits the
+        // knots into runs: the sums are the same bit for bit from a ring or a shared sequence.
+        let zero = F2([0.0; 2]);
+        let mut acc = [zero; 5];
+        let mut last: Option<f64> = None;
+        w.runs(
+            j,
+            n,
+            #[inline(always)]
+            |z, m0| {
+                let one = |acc: &mut [F2; 5], k: usize| {
+                    let (a, m, lane) = (z[k], (m0 + k) as f64, (m0 + k) % 2);
+                    acc[0].0[lane] += a;
+                    acc[1].0[lane] += m * a;
+                    acc[2].0[lane] += m * m * a;
+                    acc[3].0[lane] += a * a;
+                    if k + 1 < z.len() {
+                        acc[4].0[lane] += a * z[k + 1];
+                    }
+                };
+                if let (Some(prev), Some(&first)) = (last, z.first()) {
+                    // The neighbours across the end of the ring.
+                    acc[4].0[(m0 - 1) % 2] += prev * first;
+                }
+                let mut k = 0;
+                if m0 % 2 == 1 && !z.is_empty() {
+                    one(&mut acc, 0);
+                    k = 1;
+                }
+                let [mut s0, mut s1, mut s2, mut p, mut x] = acc;
+                let mut m = F2([(m0 + k) as f64, (m0 + k) as f64 + 1.0]);
+                while k + 2 < z.len() {
+                    let a = F2([z[k], z[k + 1]]);
+                    let an = F2([z[k + 1], z[k + 2]]);
+                    let m2 = m * m;
+                    s0 = s0 + a;
+                    s1 = s1 + m * a;
+                    s2 = s2 + m2 * a;
+                    p = p + a * a;
+                    x = x + a * an;
+                    m = m + F2([2.0, 2.0]);
+                    k += 2;
+                }
+                acc = [s0, s1, s2, p, x];
+                for k in k..z.len() {
+                    one(&mut acc, k);
+                }
+                last = z.last().copied();
+            },
+        );
+        WheelSums(acc)
+    }
+}
+
+/// `sum f_m r_m` and `sum (f_m r_m+1 + f_m+1 r_m)` over knots `jf..jf + n` of `f` and
+/// `jr..jr + n` of `r` (scalar: only S1 needs them).
+#[inline(always)]
+fn cross_sums(f: Window, jf: u64, r: Window, jr: u64, n: usize) -> (f64, f64) {
+    let (mut p, mut x) = (0.0, 0.0);
+    let (mut a, mut b) = (f.get(jf), r.get(jr));
+    for k in 0..n as u64 {
+        p += a * b;
+        if k + 1 < n as u64 {
+            let (an, bn) = (f.get(jf + k + 1), r.get(jr + k + 1));
+            x += a * bn + an * b;
+            (a, b) = (an, bn);
+        }
+    }
+    (p, x)
+}
+
+impl KnotSums {
+    /// The sums over knots `first..=last` of `front`, and of `rear` `lag` samples behind.
+    /// Without `CROSS` the products of the two wheels' heights are left at zero.
+    #[inline]
+    fn of<const CROSS: bool>(first: u64, last: u64, front: Window, rear: Window, lag: u64) -> Self {
+        let n = (last - first + 1) as usize;
+        let f = WheelSums::of(front, first, n).0.map(F2::sum);
+        let r = WheelSums::of(rear, first - lag, n).0.map(F2::sum);
+        let (p2, x2) = if CROSS {
+            cross_sums(front, first, rear, first - lag, n)
+        } else {
+            (0.0, 0.0)
+        };
+        KnotSums {
+            s: [[f[0], f[1], f[2]], [r[0], r[1], r[2]]],
+            p: [f[3], r[3], p2],
+            x: [2.0 * f[4], 2.0 * r[4], x2],
+        }
+    }
+
+    /// Adds the integrals over `[ta, tb]` (the first and last knot's times; knots `d` apart in
+    /// time, heights `za`, `zb` there) to `out`.
+    #[inline(always)]
+    fn add_to(
+        &self,
+        out: &mut RoadIntegrals,
+        d: f64,
+        ta: f64,
+        tb: f64,
+        za: [f64; 2],
+        zb: [f64; 2],
+    ) {
+        let d2 = d * d;
+        for v in 0..2 {
+            let [s0, s1, s2] = self.s[v];
+            let (a, b) = (za[v], zb[v]);
+            out.i[v][0] += d * (s0 - 0.5 * (a + b));
+            out.i[v][1] +=
+                d * (ta * s0 + d * s1) - 0.5 * d * (ta * a + tb * b) + d2 / 6.0 * (a - b);
+            out.i[v][2] += d * (ta * ta * s0 + 2.0 * ta * d * s1 + d2 * s2 + d2 / 6.0 * s0)
+                - d * ((0.5 * ta * ta - ta * d / 3.0 + d2 / 12.0) * a
+                    + (0.5 * tb * tb + tb * d / 3.0 + d2 / 12.0) * b);
+        }
+        let ends = [
+            za[0] * za[0] + zb[0] * zb[0],
+            za[1] * za[1] + zb[1] * zb[1],
+            za[0] * za[1] + zb[0] * zb[1],
+        ];
+        for k in 0..3 {
+            out.q[k] += d / 6.0 * (4.0 * self.p[k] - 2.0 * ends[k] + self.x[k]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -674,7 +1198,7 @@ mod tests {
             for k in 0..400 {
                 let h = if k % 7 == 3 { 0.0013 } else { p.dt };
                 let (z0, z1) = (road.at(t).zr, road.at(t + h).zr);
-                let got = road.integrals(t, t + h, z0, z1);
+                let got = road.integrals(t, t + h, z0, z1, true);
                 let n = 20_000;
                 let mut want = RoadIntegrals::default();
                 for j in 0..n {
@@ -699,6 +1223,162 @@ mod tests {
                 }
                 t += h;
             }
+        }
+    }
+
+    #[test]
+    fn knot_sums_agree_with_simpson_on_every_piece() {
+        // Many knots per step (the kernel's 2.5 mm road), steps that start and end anywhere:
+        // the closed-form sums must give what Simpson on each piece gives, to rounding.
+        for track in [RearTrack::Delayed, RearTrack::Same, RearTrack::Independent] {
+            let p = Params {
+                road_ds: 0.0025,
+                rear_track: track,
+                ..Params::default()
+            };
+            let mut road = InternalRoad::new(&p, 0.0, 0.05);
+            let mut t = 0.0;
+            for k in 0..300 {
+                let h = [0.01, 0.0137, 0.00031, 0.05, 0.0025, 0.0013][k % 6];
+                let (z0, z1) = (road.at(t).zr, road.at(t + h).zr);
+                let got = road.integrals(t, t + h, z0, z1, true);
+                let mut again = road.clone();
+                let without = again.integrals(t, t + h, z0, z1, false);
+                assert_eq!((without.i, &without.q[..2]), (got.i, &got.q[..2]));
+                assert_eq!(without.q[2], 0.0);
+                let pf0 = road.p0 + road.rate * t;
+                let pf1 = road.p0 + road.rate * (t + h);
+                let mut want = RoadIntegrals::default();
+                let (mut ta, mut za) = (0.0, z0);
+                let mut j = pf0 as u64 + 1;
+                while (j as f64) < pf1 {
+                    let tb = (j as f64 - pf0) / road.rate;
+                    let zb = road.heights_at(j as f64);
+                    want.add_piece(ta, tb, za, zb);
+                    (ta, za) = (tb, zb);
+                    j += 1;
+                }
+                want.add_piece(ta, h, za, z1);
+                // Relative to the size of the integrand (heights up to some 4 sigma), not of
+                // the integral, which can cancel to nearly nothing; the knots' times carry the
+                // rounding of the wheel's position (~1e-11 samples at 1e5 samples).
+                let zmax = 4.0 * road.front.sigma;
+                for w in 0..2 {
+                    for m in 0..3 {
+                        let scale = zmax * h.powi(m as i32 + 1);
+                        assert!(
+                            (got.i[w][m] - want.i[w][m]).abs() < 1e-10 * scale,
+                            "{track:?}, step {k}, wheel {w}, moment {m}: {} vs {}",
+                            got.i[w][m],
+                            want.i[w][m]
+                        );
+                    }
+                }
+                for q in 0..3 {
+                    let scale = zmax * zmax * h;
+                    assert!(
+                        (got.q[q] - want.q[q]).abs() < 1e-10 * scale,
+                        "{track:?}, step {k}, q{q}: {} vs {}",
+                        got.q[q],
+                        want.q[q]
+                    );
+                }
+                t += h;
+            }
+        }
+    }
+
+    /// The profile sample by sample as its definition gives it, independent of blocks, rings
+    /// and caches.
+    fn reference_profile(seed: u64, sigma: f64, phi: f64, n: usize) -> Vec<f64> {
+        let mut normal = PolarNormal::from_seed(seed);
+        let innovation = sigma * (1.0 - phi * phi).sqrt();
+        let mut z = vec![sigma * normal.sample()];
+        while z.len() < n {
+            let prev = z[z.len() - 1];
+            z.push(phi * prev + innovation * normal.sample());
+        }
+        z
+    }
+
+    #[test]
+    fn shared_profiles_read_and_serialize_as_generated_ones() {
+        // A seed no other test uses, so this test fills the cache itself.
+        let (seed, sigma, phi) = (0x5eed_cafe, 0.004, 0.9993);
+        let n = 5 * BLOCK as usize + 17;
+        let want = reference_profile(seed, sigma, phi, n + 3 * BLOCK as usize);
+        let mut own = Profile::new(seed, sigma, phi, 1500);
+        let mut first = Profile::new(seed, sigma, phi, 1500);
+        first.share(n as u64);
+        assert!(first.shared.is_some());
+        // The second profile finds the sequence the first one left in the cache.
+        let mut second = Profile::new(seed, sigma, phi, 1500);
+        second.share(n as u64);
+        assert!(Arc::ptr_eq(
+            first.shared.as_ref().unwrap(),
+            second.shared.as_ref().unwrap()
+        ));
+        // Read past the shared length: the second profile goes on generating its own.
+        for i in (0..want.len() - 2).step_by(7) {
+            let p = i as f64 + 0.25;
+            let (a, b, c) = (own.at(p), second.at(p), first.at(p));
+            let exact = want[i] + 0.25 * (want[i + 1] - want[i]);
+            assert_eq!(a.0.to_bits(), exact.to_bits(), "sample {i}");
+            assert_eq!(b.0.to_bits(), exact.to_bits(), "sample {i}");
+            assert_eq!(c.0.to_bits(), exact.to_bits(), "sample {i}");
+            assert_eq!(own, second, "sample {i}");
+            if i % 700 == 0 {
+                let bytes = |p: &Profile| postcard::to_allocvec(p).unwrap();
+                assert_eq!(bytes(&own), bytes(&first), "serialized at sample {i}");
+            }
+        }
+        assert!(second.shared.is_none() && first.shared.is_none());
+    }
+
+    #[test]
+    fn the_shared_cache_stays_within_its_bound() {
+        let mut p = Profile::new(0x5eed_0001, 0.004, 0.9993, 16);
+        p.share(road_cache::MAX_SAMPLES + 1);
+        assert!(p.shared.is_none(), "too long to share");
+        for k in 0..6 {
+            let mut p = Profile::new(0x5eed_1000 + k, 0.004, 0.9993, 16);
+            p.share(road_cache::MAX_SAMPLES / 4);
+            assert!(p.shared.is_some());
+            assert!(road_cache::held() <= road_cache::MAX_SAMPLES);
+        }
+    }
+
+    #[test]
+    fn knot_sums_do_not_depend_on_where_the_ring_wraps() {
+        let z = reference_profile(7, 0.01, 0.999, 3000);
+        let linear = Window {
+            z: &z,
+            mask: u64::MAX,
+        };
+        for (first, n) in [
+            (1000, 40),
+            (1010, 37),
+            (1023, 2),
+            (1020, 300),
+            (2047, 1),
+            (1990, 77),
+        ] {
+            // A ring of 1024 that holds samples first - 100 .. first + 924.
+            let mut ring = vec![0.0; 1024];
+            for i in first - 100..first + 924 {
+                ring[i % 1024] = z[i];
+            }
+            let ring = Window {
+                z: &ring,
+                mask: 1023,
+            };
+            let bits = |w: WheelSums| w.0.map(|l| l.0.map(f64::to_bits));
+            assert_eq!(
+                bits(WheelSums::of(linear, first as u64, n)),
+                bits(WheelSums::of(ring, first as u64, n)),
+                "knots {first}..{}",
+                first + n
+            );
         }
     }
 
