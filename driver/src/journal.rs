@@ -18,8 +18,9 @@
 //! (and the file truncated to the last whole line) when the journal is
 //! reopened; a damaged line anywhere else is an error. Reopening a journal
 //! whose identity differs from the study's is refused, so results of
-//! different objectives never mix. Two processes must not write one
-//! journal at the same time.
+//! different objectives never mix. An open journal holds an exclusive
+//! lock on its file, so a second process that opens it is refused with a
+//! clear message instead of interleaving its lines.
 
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
@@ -64,6 +65,12 @@ pub enum JournalError {
         line: usize,
         reason: String,
     },
+    #[error(
+        "journal {path} is in use by another process (another run with the same --journal or \
+         --out?): two runs writing one journal would mix their lines. Wait for it to finish, or \
+         use another journal"
+    )]
+    Locked { path: PathBuf },
 }
 
 #[derive(Serialize, Deserialize)]
@@ -171,17 +178,25 @@ impl Journal {
             path: path.clone(),
             source,
         };
-        let existing = match std::fs::read(&path) {
-            Ok(bytes) => bytes,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-            Err(e) => return Err(io(e)),
-        };
+        let mut file = OpenOptions::new()
+            .create(true)
+            .read(true)
+            .append(true)
+            .open(&path)
+            .map_err(io)?;
+        // An exclusive advisory lock for as long as the journal is open (the OS drops it with
+        // the process, so a killed run leaves no stale lock), taken before the file is read.
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(JournalError::Locked { path });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+        }
+        let mut existing = Vec::new();
+        std::io::Read::read_to_end(&mut file, &mut existing).map_err(io)?;
         let mut journal = Journal {
-            file: OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(&path)
-                .map_err(io)?,
+            file,
             path: path.clone(),
             entries: HashMap::new(),
             named: HashMap::new(),

@@ -146,3 +146,25 @@ fn named_evaluations_are_kept_apart_from_points() {
     assert_eq!(j.named("baseline").unwrap().terms, [0.4, 0.05]);
     assert!(j.is_empty());
 }
+
+#[test]
+fn a_journal_in_use_is_refused_until_it_is_closed() {
+    let p = path("locked.jsonl");
+    let mut first = Journal::open(&p, &identity()).unwrap();
+    first
+        .record_point(
+            &[1.0],
+            &Evaluation {
+                f: 2.0,
+                terms: vec![],
+                failure: None,
+            },
+        )
+        .unwrap();
+    let e = Journal::open(&p, &identity()).unwrap_err();
+    assert!(matches!(e, JournalError::Locked { .. }), "{e:?}");
+    assert!(e.to_string().contains("in use by another process"), "{e}");
+    drop(first);
+    let again = Journal::open(&p, &identity()).unwrap();
+    assert_eq!(again.replayed(), 1);
+}

@@ -48,7 +48,9 @@ impl StudyError {
         match self {
             StudyError::Invalid(_) | StudyError::Open(_) => 2,
             StudyError::Journal(
-                JournalError::Mismatch { .. } | JournalError::NotAJournal { .. },
+                JournalError::Mismatch { .. }
+                | JournalError::NotAJournal { .. }
+                | JournalError::Locked { .. },
             ) => 2,
             StudyError::Interrupted { .. } => 130,
             _ => 1,
