@@ -9,10 +9,14 @@ its six RMS values. `cargo xtask bench` puts them into BENCHMARKS.md next to the
 
 - fmpy, low level (`FMU2Slave`): the loop a Python master writes: instantiate, set the
   parameters, setupExperiment, initialise, doStep at a fixed communication step, read the six
-  RMS values, terminate, free. The library is loaded once, outside the timing (as the Rust
-  importer's Fmu::open is).
+  RMS values, terminate, free. The library is loaded by each run's FMU2Slave, outside the
+  timing (as the Rust importer's Fmu::open is), and unloaded by its freeInstance.
 - fmpy, high level (`simulate_fmu`): the README's one-liner (records the outputs at every
   communication point, as it always does).
+- Road mode: both give fmi2SetupExperiment the stop time, with which the FMU shares its road
+  samples across the runs of a process; but fmpy unloads the library in freeInstance, which
+  loses them. Each fmpy record says which it was, as measured after the run: "road_mode" is
+  "shared" if the library was still mapped, "own" (every run generates its road) if not.
 - SciPy: `hpis_ref.simulate` (solve_ivp, DOP853, rtol 1e-8: the reference-quality run, used to
   cross-check the RMS values) and, as the cheaper run a Python user might settle for, RK45 at
   rtol 1e-5; `hpis_ref.simulate_rk4` (fixed-step RK4 in plain Python) at 5 ms.
@@ -88,6 +92,23 @@ def failed(section, kind, layout, road, dt, comm, t_end, err):
 
 
 # ------------------------------------------------------------------------------- fmpy --------
+def library_mapped(unzipdir):
+    """Whether a shared library from the extracted FMU is still mapped into this process (None:
+    cannot tell)."""
+    d = os.path.realpath(str(unzipdir))
+    try:
+        with open("/proc/self/maps") as f:
+            return any(d in line for line in f)
+    except OSError:
+        return None
+
+
+def road_mode(unzipdir):
+    """The road mode of the fmpy run that just ended (see the module's docstring)."""
+    mapped = library_mapped(unzipdir)
+    return None if mapped is None else ("shared" if mapped else "own")
+
+
 class FmpyLoop:
     """A hand-written fmpy master on the low-level FMU2Slave API."""
 
@@ -183,7 +204,8 @@ def main():
         for comm, reps in ((0.01, reps10), (0.001, reps1)):
             try:
                 cpus, rms = best_of(reps, lambda: loop.run(layout, road, DEFAULT_DT, comm, T))
-                runs.append(record("fmpy", "fmpy_loop", layout, road, DEFAULT_DT, comm, T, cpus, rms))
+                runs.append(record("fmpy", "fmpy_loop", layout, road, DEFAULT_DT, comm, T, cpus, rms,
+                                   road_mode=road_mode(loop.unzipdir)))
             except Exception as e:  # noqa: BLE001 - reported, not fatal
                 runs.append(failed("fmpy", "fmpy_loop", layout, road, DEFAULT_DT, comm, T, e))
 
@@ -193,7 +215,8 @@ def main():
     for comm, t_end in ((0.01, T), (0.001, min(T, 60.0))):
         try:
             cpus, rms = best_of(reps1, lambda: fmpy_simulate(loop.unzipdir, "S2", comm, t_end))
-            runs.append(record("fmpy", "fmpy_simulate", "S2", "default", DEFAULT_DT, comm, t_end, cpus, rms))
+            runs.append(record("fmpy", "fmpy_simulate", "S2", "default", DEFAULT_DT, comm, t_end, cpus, rms,
+                               road_mode=road_mode(loop.unzipdir)))
         except Exception as e:  # noqa: BLE001
             runs.append(failed("fmpy", "fmpy_simulate", "S2", "default", DEFAULT_DT, comm, t_end, e))
     loop.close()
