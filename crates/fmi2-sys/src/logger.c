@@ -1,12 +1,12 @@
 /*
- * The FMI 2.0 logger callback of hpis-anneal.
+ * A formatting fmi2CallbackLogger for FMI 2.0 masters (fmi2-sys, feature "logger").
  *
  * fmi2CallbackLogger is C-variadic (printf-style), which stable Rust cannot
  * define, so this shim formats the message with vsnprintf and forwards the
  * plain text to Rust.
  *
  * componentEnvironment must point to a struct whose FIRST member is the
- * forwarding function (Rust: `LogSink`, #[repr(C)]). Calling through that
+ * forwarding function (Rust: `fmi2_sys::logger::EnvHeader`, #[repr(C)]). Calling through that
  * pointer means this file references no Rust symbol, so link order never
  * matters.
  */
@@ -14,17 +14,17 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-typedef void (*hpis_anneal_forward_fn)(void *env, const char *instance_name, int status,
+typedef void (*fmi2sys_forward_fn)(void *env, const char *instance_name, int status,
                                        const char *category, const char *message);
 
 typedef struct {
-    hpis_anneal_forward_fn forward;
-} hpis_anneal_env_header;
+    fmi2sys_forward_fn forward;
+} fmi2sys_env_header;
 
-void hpis_anneal_fmi2_logger(void *env, const char *instance_name, int status,
+void fmi2sys_logger(void *env, const char *instance_name, int status,
                              const char *category, const char *message, ...);
 
-void hpis_anneal_fmi2_logger(void *env, const char *instance_name, int status,
+void fmi2sys_logger(void *env, const char *instance_name, int status,
                              const char *category, const char *message, ...) {
     va_list ap;
     int needed;
@@ -36,7 +36,7 @@ void hpis_anneal_fmi2_logger(void *env, const char *instance_name, int status,
                 instance_name ? instance_name : "", message ? message : "");
         return;
     }
-    hpis_anneal_forward_fn forward = ((const hpis_anneal_env_header *)env)->forward;
+    fmi2sys_forward_fn forward = ((const fmi2sys_env_header *)env)->forward;
     if (message == NULL) {
         forward(env, instance_name, status, category, "");
         return;

@@ -36,7 +36,7 @@ fn hpis_fmu() -> PathBuf {
             assert!(p.is_file(), "HPIS_FMU={} is not a file", p.display());
             return p;
         }
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         eprintln!("HPIS_FMU is unset: building the FMU with `cargo xtask fmu`");
         // `cargo xtask fmu` writes the .fmu into the workspace's target/fmu/

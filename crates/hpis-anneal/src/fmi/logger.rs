@@ -13,21 +13,9 @@ use std::sync::{Mutex, MutexGuard};
 use super::ffi::Fmi2CallbackLogger;
 use super::status::Status;
 
-unsafe extern "C" {
-    /// Defined in `logger.c`.
-    fn hpis_anneal_fmi2_logger(
-        env: *mut c_void,
-        instance_name: *const c_char,
-        status: c_int,
-        category: *const c_char,
-        message: *const c_char,
-        ...
-    );
-}
-
 /// The logger to put into `fmi2CallbackFunctions`.
 pub(crate) fn c_logger() -> Fmi2CallbackLogger {
-    hpis_anneal_fmi2_logger
+    fmi2_sys::logger::formatting_logger()
 }
 
 /// One message the FMU sent to the logger callback (already formatted).

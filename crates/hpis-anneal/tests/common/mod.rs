@@ -14,7 +14,7 @@ use zip::write::SimpleFileOptions;
 
 /// The fixture's source folder.
 pub fn fixture_src() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu-tests/fixtures/oscillator")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fmu-tests/fixtures/oscillator")
 }
 
 /// A scratch folder for this test binary.
