@@ -44,6 +44,48 @@ pub const fmi2Error: fmi2Status = 3;
 pub const fmi2Fatal: fmi2Status = 4;
 pub const fmi2Pending: fmi2Status = 5;
 
+/// `fmi2Status` as a Rust enum, for code on either side that works with statuses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}
+
+impl Status {
+    /// The status of a raw `fmi2Status`, or `None` for a value outside the enum.
+    pub fn from_raw(raw: fmi2Status) -> Option<Status> {
+        Some(match raw {
+            fmi2OK => Status::Ok,
+            fmi2Warning => Status::Warning,
+            fmi2Discard => Status::Discard,
+            fmi2Error => Status::Error,
+            fmi2Fatal => Status::Fatal,
+            fmi2Pending => Status::Pending,
+            _ => return None,
+        })
+    }
+
+    pub fn raw(self) -> fmi2Status {
+        self as fmi2Status
+    }
+
+    /// The C name, e.g. `fmi2OK`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "fmi2OK",
+            Status::Warning => "fmi2Warning",
+            Status::Discard => "fmi2Discard",
+            Status::Error => "fmi2Error",
+            Status::Fatal => "fmi2Fatal",
+            Status::Pending => "fmi2Pending",
+        }
+    }
+}
+
 /// `fmi2Type`.
 pub type fmi2Type = c_int;
 pub const fmi2ModelExchange: fmi2Type = 0;
