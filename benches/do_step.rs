@@ -1,16 +1,15 @@
 //! fmi2DoStep at 10 ms communication steps through the exported functions, in-process (as an
-//! importer calls them, see tests/common), per layout, default parameters, logging off, in
-//! steady state.
+//! importer calls them: the test master, `crates/fmi2-test-master`), per layout, default
+//! parameters, logging off, in steady state.
 //!
 //! `cargo bench --bench do_step`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::Fmu;
+use common::{HPIS, Status, rms};
 use criterion::{Criterion, criterion_group, criterion_main};
-use hpis::binding::vr;
-use hpis::fmi2::types::Status;
+use hpis::fmi::vr;
 use std::hint::black_box;
 
 fn do_step(c: &mut Criterion) {
@@ -18,7 +17,7 @@ fn do_step(c: &mut Criterion) {
     let h = 0.01;
     for (name, layout) in [("S0", 1), ("S1", 2), ("S2", 3)] {
         for (road, road_ds) in [("default road", 0.025), ("kernel road", 0.0025)] {
-            let fmu = Fmu::new("bench");
+            let fmu = HPIS.instance("bench");
             assert_eq!(fmu.set_integer(&[vr::LAYOUT], &[layout]), Status::Ok);
             assert_eq!(fmu.set_real(&[vr::ROAD_DS], &[road_ds]), Status::Ok);
             fmu.init();
@@ -33,7 +32,7 @@ fn do_step(c: &mut Criterion) {
                     black_box(s)
                 })
             });
-            assert!(fmu.rms().iter().all(|r| r.is_finite()));
+            assert!(rms(&fmu).iter().all(|r| r.is_finite()));
         }
     }
     group.finish();

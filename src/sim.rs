@@ -4,6 +4,8 @@
 //! that one step (the next call finishes it), and `t_start + t_settle` is a split point too, so
 //! the trajectory and the RMS do not depend on how a caller chops time.
 
+#![forbid(unsafe_code)]
+
 use crate::model::error::ModelError;
 use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
 use crate::model::road::{ExternalRoad, Road, RoadIntegrals, RoadSample, gd_of};
@@ -20,11 +22,12 @@ pub enum Event {
     LiftOff { corner: usize, t: f64 },
 }
 
-/// The six indices of MODEL.md section 7, in output order: body acc, pitch acc, SWS front/rear,
+/// The six indices of docs/MODEL.md §7, in output order: body acc, pitch acc, SWS front/rear,
 /// DTL front/rear.
 pub type Indices = [f64; 6];
 
-/// Running mean square of the indices: their time integral over the internal steps.
+/// Running mean square of the indices: their time integral over the internal steps
+/// (docs/MODEL.md §7).
 ///
 /// Each index is `s(t) + c . zr(t)`: a part `s` that is a smooth function of the state, and
 /// its direct dependence `c` on the road (the tyre loads carry `-kt`). The trapezoid rule is
@@ -302,7 +305,7 @@ impl Simulation {
     }
 
     /// Shares the internal road up to `t_end` with every other simulation of the process on
-    /// the same road (see `model::road_cache`): for a master that knows its stop time, so that
+    /// the same road (see `model::road::cache`): for a master that knows its stop time, so that
     /// repeated runs on one road generate it once. It changes no result.
     pub fn share_road(&mut self, t_end: f64) {
         if let Road::Internal(road) = &mut self.road {

@@ -1,10 +1,12 @@
 //! One internal step: classic RK4 for the mechanical states, and the matching exponential
-//! Runge-Kutta formulas (Cox and Matthews' ETDRK4) for the S2 branch forces.
+//! Runge-Kutta formulas (Cox and Matthews' ETDRK4) for the S2 branch forces (docs/MODEL.md §9).
 //!
 //! The S2 branch force obeys `u' = c*x'' - (c/b)*u`. Its rate `c/b` is unbounded as `b -> 0`, far
 //! beyond any explicit step, so the linear part `-(c/b)*u` is integrated exactly and only
 //! `N = c*x''` (whose Lipschitz constant `c/m` stays small) explicitly. With `c/b -> 0` the
 //! formulas are classic RK4; with `c/b -> infinity` they give `u -> b*x''`, the exact limit.
+
+#![forbid(unsafe_code)]
 
 use crate::model::halfcar::{Fault, NY, S2, State, Vehicle};
 use crate::model::road::RoadSample;

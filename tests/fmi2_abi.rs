@@ -3,10 +3,13 @@
 
 mod common;
 
-use common::{Fmu, RMS, max_rel};
-use hpis::binding::{GUID, vr};
-use hpis::fmi2::abi::*;
-use hpis::fmi2::types::{CO_SIMULATION, CallbackFunctions, FmuStatePtr, MODEL_EXCHANGE, Status};
+use common::{Fmu, HPIS, RMS, Status, max_rel, rms, status};
+use fmi2_test_master::sys::{
+    fmi2CallbackFunctions, fmi2CoSimulation, fmi2FMUstate, fmi2LastSuccessfulTime,
+    fmi2ModelExchange, fmi2Terminated,
+};
+use fmi2_test_master::{Sink, alloc};
+use hpis::fmi::*;
 use std::ffi::{CStr, c_char, c_void};
 
 #[test]
@@ -20,10 +23,10 @@ fn platform_and_version() {
 
 #[test]
 fn default_run_gives_finite_outputs_and_rms() {
-    let f = Fmu::new("default");
+    let f = HPIS.instance("default");
     f.init();
     assert_eq!(f.run(0.0, 10.0, 0.01), Status::Ok, "{:?}", f.take_log());
-    let rms = f.rms();
+    let rms = rms(&f);
     assert!(rms.iter().all(|r| r.is_finite() && *r > 0.0), "{rms:?}");
     // Static quantities with the default vehicle: x = 0 is (nearly) the static position.
     let xs = f
@@ -32,12 +35,13 @@ fn default_run_gives_finite_outputs_and_rms() {
     assert!(xs[0].abs() < 1e-6 && xs[1].abs() < 1e-6, "{xs:?}");
     let w1 = 10689.5 * 9.81 / 2.0 + 550.0 * 9.81;
     assert!((xs[2] - w1).abs() < 1e-6 * w1);
-    assert_eq!(fmi2Terminate(f.c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Terminate(f.c()) }), Status::Ok);
 }
 
 #[test]
 fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
-    let log = Fmu::with_guid("x", "{00000000-0000-0000-0000-000000000000}")
+    let log = HPIS
+        .try_instance("x", "{00000000-0000-0000-0000-000000000000}")
         .err()
         .expect("refused");
     assert!(
@@ -45,19 +49,13 @@ fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
         "{log:?}"
     );
 
-    let sink = std::sync::Mutex::new(Vec::<String>::new());
-    let cb = CallbackFunctions {
-        logger: Some(common::logger()),
-        allocate_memory: Some(libc_calloc),
-        free_memory: Some(libc_free),
-        step_finished: None,
-        component_environment: &sink as *const _ as *mut c_void,
-    };
+    let sink = Sink::new();
+    let cb = sink.callbacks();
     let guid = std::ffi::CString::new(GUID).unwrap();
     let c = unsafe {
         fmi2Instantiate(
             c"me".as_ptr(),
-            MODEL_EXCHANGE,
+            fmi2ModelExchange,
             guid.as_ptr(),
             std::ptr::null(),
             &cb,
@@ -66,17 +64,12 @@ fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
         )
     };
     assert!(c.is_null());
-    assert!(
-        sink.lock()
-            .unwrap()
-            .iter()
-            .any(|l| l.contains("Co-Simulation"))
-    );
+    assert!(sink.take_log().iter().any(|l| l.contains("Co-Simulation")));
     // NULL callbacks: refused, and nothing to log to.
     let c = unsafe {
         fmi2Instantiate(
             c"x".as_ptr(),
-            CO_SIMULATION,
+            fmi2CoSimulation,
             guid.as_ptr(),
             std::ptr::null(),
             std::ptr::null(),
@@ -87,31 +80,18 @@ fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
     assert!(c.is_null());
 }
 
-unsafe extern "C" fn libc_calloc(n: usize, s: usize) -> *mut c_void {
-    unsafe { libc::calloc(n, s) }
-}
-unsafe extern "C" fn libc_free(p: *mut c_void) {
-    unsafe { libc::free(p) }
-}
-unsafe extern "C" fn no_memory(_: usize, _: usize) -> *mut c_void {
-    std::ptr::null_mut()
-}
-
 #[test]
 fn allocator_returning_null_and_null_logger_are_handled() {
-    let sink = std::sync::Mutex::new(Vec::<String>::new());
+    let sink = Sink::new();
     let guid = std::ffi::CString::new(GUID).unwrap();
-    let cb = CallbackFunctions {
-        logger: Some(common::logger()),
-        allocate_memory: Some(no_memory),
-        free_memory: Some(libc_free),
-        step_finished: None,
-        component_environment: &sink as *const _ as *mut c_void,
+    let cb = fmi2CallbackFunctions {
+        allocateMemory: Some(alloc::null),
+        ..sink.callbacks()
     };
     let c = unsafe {
         fmi2Instantiate(
             c"oom".as_ptr(),
-            CO_SIMULATION,
+            fmi2CoSimulation,
             guid.as_ptr(),
             std::ptr::null(),
             &cb,
@@ -121,24 +101,23 @@ fn allocator_returning_null_and_null_logger_are_handled() {
     };
     assert!(c.is_null());
     assert!(
-        sink.lock()
-            .unwrap()
+        sink.take_log()
             .iter()
             .any(|l| l.contains("allocateMemory") && l.contains("NULL"))
     );
 
     // No logger at all: works, and errors are simply not reported.
-    let cb = CallbackFunctions {
+    let cb = fmi2CallbackFunctions {
         logger: None,
-        allocate_memory: Some(libc_calloc),
-        free_memory: Some(libc_free),
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
+        allocateMemory: Some(alloc::calloc),
+        freeMemory: Some(alloc::free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
     };
     let c = unsafe {
         fmi2Instantiate(
             c"quiet".as_ptr(),
-            CO_SIMULATION,
+            fmi2CoSimulation,
             guid.as_ptr(),
             std::ptr::null(),
             &cb,
@@ -147,13 +126,13 @@ fn allocator_returning_null_and_null_logger_are_handled() {
         )
     };
     assert!(!c.is_null());
-    assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), Status::Error);
+    assert_eq!(status(unsafe { fmi2DoStep(c, 0.0, 0.1, 1) }), Status::Error);
     unsafe { fmi2FreeInstance(c) };
 }
 
 #[test]
 fn illegal_call_sequences_are_refused_naming_function_and_state() {
-    let f = Fmu::new("seq");
+    let f = HPIS.instance("seq");
     assert_eq!(f.step(0.0, 0.01), Status::Error);
     let l = f.last_log();
     assert!(
@@ -163,23 +142,26 @@ fn illegal_call_sequences_are_refused_naming_function_and_state() {
     // Now in Error: only diagnostics, state restore, reset and free.
     assert_eq!(f.setup(0.0, None), Status::Error);
     assert!(f.last_log().contains("state Error"), "{}", f.last_log());
-    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Reset(f.c()) }), Status::Ok);
     f.init();
-    assert_eq!(fmi2ExitInitializationMode(f.c), Status::Error);
+    assert_eq!(
+        status(unsafe { fmi2ExitInitializationMode(f.c()) }),
+        Status::Error
+    );
     assert!(f.last_log().contains("StepComplete"));
 }
 
 #[test]
 fn after_an_error_reset_gives_a_fresh_instance() {
-    let f = Fmu::new("reset");
+    let f = HPIS.instance("reset");
     f.init();
     f.run(0.0, 1.0, 0.1);
-    let a = f.rms();
+    let a = rms(&f);
     assert_eq!(f.step(5.0, 0.1), Status::Error);
-    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Reset(f.c()) }), Status::Ok);
     f.init();
     f.run(0.0, 1.0, 0.1);
-    assert_eq!(f.rms(), a);
+    assert_eq!(rms(&f), a);
 }
 
 #[test]
@@ -193,7 +175,7 @@ fn bad_values_are_refused_naming_the_variable_value_and_reason() {
         (vr::DT, f64::INFINITY, "finite"),
     ];
     for &(r, v, why) in cases {
-        let f = Fmu::new("bad");
+        let f = HPIS.instance("bad");
         assert_eq!(f.set_real(&[r], &[v]), Status::Error, "vr {r} = {v}");
         let l = f.last_log();
         assert!(
@@ -201,32 +183,32 @@ fn bad_values_are_refused_naming_the_variable_value_and_reason() {
             "vr {r} = {v}: {l}"
         );
     }
-    let f = Fmu::new("enum");
+    let f = HPIS.instance("enum");
     assert_eq!(f.set_integer(&[vr::LAYOUT], &[7]), Status::Error);
     assert!(
         f.last_log().contains("layout") && f.last_log().contains("S2"),
         "{}",
         f.last_log()
     );
-    let f = Fmu::new("bool");
+    let f = HPIS.instance("bool");
     assert_eq!(f.set_boolean(&[vr::TYRE_ONE_SIDED], &[2]), Status::Error);
-    let f = Fmu::new("type");
+    let f = HPIS.instance("type");
     assert_eq!(f.set_real(&[vr::LAYOUT], &[1.0]), Status::Error);
     assert!(f.last_log().contains("Integer"), "{}", f.last_log());
-    let f = Fmu::new("unknown");
+    let f = HPIS.instance("unknown");
     assert_eq!(f.set_real(&[9999], &[1.0]), Status::Error);
     assert!(f.last_log().contains("9999"));
 }
 
 #[test]
 fn a_refused_array_changes_nothing() {
-    let f = Fmu::new("atomic");
+    let f = HPIS.instance("atomic");
     // c1 valid, then an invalid m3: neither is applied.
     assert_eq!(
         f.set_real(&[vr::C1, vr::M3], &[1234.0, -1.0]),
         Status::Error
     );
-    assert_eq!(fmi2Reset(f.c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Reset(f.c()) }), Status::Ok);
     f.init();
     assert_eq!(f.get_real(&[vr::C1]).unwrap(), vec![2930.5]);
 }
@@ -234,7 +216,7 @@ fn a_refused_array_changes_nothing() {
 #[test]
 fn inconsistent_parameters_fail_at_initialization_with_the_reason() {
     // A heavy body: the static position is beyond the jounce stop.
-    let f = Fmu::new("heavy");
+    let f = HPIS.instance("heavy");
     assert_eq!(f.set_real(&[vr::M3], &[30000.0]), Status::Ok);
     assert_eq!(f.setup(0.0, None), Status::Ok);
     assert_eq!(f.enter(), Status::Ok);
@@ -242,7 +224,7 @@ fn inconsistent_parameters_fail_at_initialization_with_the_reason() {
     let l = f.last_log();
     assert!(l.contains("m3") && l.contains("jounce"), "{l}");
     // Too large a step for the stiffest mode.
-    let f = Fmu::new("dt");
+    let f = HPIS.instance("dt");
     assert_eq!(f.set_real(&[vr::DT], &[0.05]), Status::Ok);
     f.setup(0.0, None);
     f.enter();
@@ -256,11 +238,11 @@ fn inconsistent_parameters_fail_at_initialization_with_the_reason() {
 
 #[test]
 fn fixed_parameters_cannot_change_while_stepping_but_tunables_can() {
-    let f = Fmu::new("tune");
+    let f = HPIS.instance("tune");
     f.init();
     assert_eq!(f.set_real(&[vr::M3], &[9000.0]), Status::Error);
     assert!(f.last_log().contains("fixed parameter"), "{}", f.last_log());
-    let f = Fmu::new("tune2");
+    let f = HPIS.instance("tune2");
     f.init();
     assert_eq!(f.set_real(&[vr::C1, vr::B2], &[5000.0, 100.0]), Status::Ok);
     assert_eq!(f.get_real(&[vr::C1, vr::B2]).unwrap(), vec![5000.0, 100.0]);
@@ -271,8 +253,8 @@ fn fixed_parameters_cannot_change_while_stepping_but_tunables_can() {
 #[test]
 fn a_tunable_change_takes_effect_from_that_step_on() {
     // Reference: c1 changed at t = 2 s. Same run until 2 s, different after.
-    let a = Fmu::new("a");
-    let b = Fmu::new("b");
+    let a = HPIS.instance("a");
+    let b = HPIS.instance("b");
     a.init();
     b.init();
     a.run(0.0, 2.0, 0.01);
@@ -284,7 +266,7 @@ fn a_tunable_change_takes_effect_from_that_step_on() {
     b.run(2.0, 4.0, 0.01);
     assert_ne!(a.get_real(&probe).unwrap(), b.get_real(&probe).unwrap());
     // And equals an instance that had c1 = 8000 restored from a state at 2 s.
-    let c = Fmu::new("c");
+    let c = HPIS.instance("c");
     c.init();
     c.run(0.0, 2.0, 0.01);
     c.set_real(&[vr::C1], &[8000.0]);
@@ -294,56 +276,65 @@ fn a_tunable_change_takes_effect_from_that_step_on() {
 
 #[test]
 fn fmu_state_restores_exactly_and_serializes() {
-    let f = Fmu::new("state");
+    let f = HPIS.instance("state");
     f.init();
     f.run(0.0, 3.0, 0.01);
     let s = f.get_state();
     f.run(3.0, 6.0, 0.01);
-    let first = f.rms();
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    let first = rms(&f);
+    assert_eq!(status(unsafe { fmi2SetFMUstate(f.c(), s) }), Status::Ok);
     f.run(3.0, 6.0, 0.01);
-    assert_eq!(f.rms(), first, "restored state must continue bit for bit");
+    assert_eq!(rms(&f), first, "restored state must continue bit for bit");
 
     // Serialize, deserialize in another instance, continue: the same numbers.
-    let bytes = f.serialize(s);
-    let g = Fmu::new("other");
+    let bytes = unsafe { f.serialize(s) };
+    let g = HPIS.instance("other");
     let t = g.deserialize(&bytes).expect("deserializes");
-    assert_eq!(fmi2SetFMUstate(g.c, t), Status::Ok);
+    assert_eq!(status(unsafe { fmi2SetFMUstate(g.c(), t) }), Status::Ok);
     g.run(3.0, 6.0, 0.01);
-    assert_eq!(g.rms(), first);
+    assert_eq!(rms(&g), first);
 
     // Truncated, flipped, foreign bytes: refused with a reason.
-    let h = Fmu::new("h");
+    let h = HPIS.instance("h");
     assert!(h.deserialize(&bytes[..bytes.len() - 1]).is_err());
     assert!(
         h.last_log().contains("truncated") || h.last_log().contains("announces"),
         "{}",
         h.last_log()
     );
-    let h = Fmu::new("h2");
+    let h = HPIS.instance("h2");
     let mut flipped = bytes.clone();
     flipped[bytes.len() / 2] ^= 0x10;
     assert!(h.deserialize(&flipped).is_err());
     assert!(h.last_log().contains("checksum"), "{}", h.last_log());
-    let h = Fmu::new("h3");
+    let h = HPIS.instance("h3");
     assert!(h.deserialize(b"not a state at all, just bytes").is_err());
-    let h = Fmu::new("h4");
+    let h = HPIS.instance("h4");
     assert!(h.deserialize(&[]).is_err());
 
     // A pointer that is not one of ours is refused, not dereferenced.
-    let k = Fmu::new("k");
-    let mut bogus = 0xdead_beef_usize as FmuStatePtr;
-    assert_eq!(fmi2SetFMUstate(k.c, bogus), Status::Error);
-    let k = Fmu::new("k2");
-    assert_eq!(unsafe { fmi2FreeFMUstate(k.c, &mut bogus) }, Status::Error);
+    let k = HPIS.instance("k");
+    let mut bogus = 0xdead_beef_usize as fmi2FMUstate;
+    assert_eq!(
+        status(unsafe { fmi2SetFMUstate(k.c(), bogus) }),
+        Status::Error
+    );
+    let k = HPIS.instance("k2");
+    assert_eq!(
+        status(unsafe { fmi2FreeFMUstate(k.c(), &mut bogus) }),
+        Status::Error
+    );
     let mut s = s;
-    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
+    assert_eq!(
+        status(unsafe { fmi2FreeFMUstate(f.c(), &mut s) }),
+        Status::Ok
+    );
     assert!(s.is_null());
 }
 
 #[test]
 fn state_taken_before_a_failing_step_recovers_the_run() {
-    let f = Fmu::new("recover");
+    let f = HPIS.instance("recover");
     f.init();
     f.run(0.0, 1.0, 0.1);
     let s = f.get_state();
@@ -353,56 +344,56 @@ fn state_taken_before_a_failing_step_recovers_the_run() {
         Status::Error,
         "in Error, DoStep is refused"
     );
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    assert_eq!(status(unsafe { fmi2SetFMUstate(f.c(), s) }), Status::Ok);
     assert_eq!(f.step(1.0, 0.1), Status::Ok, "{:?}", f.take_log());
 }
 
 #[test]
 fn calls_on_freed_or_bogus_components_are_refused_without_crashing() {
-    let f = Fmu::new("freed");
-    let c = f.c;
+    let f = HPIS.instance("freed");
+    let c = f.c();
     drop(f);
-    assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), Status::Error);
-    assert_eq!(fmi2Reset(c), Status::Error);
+    assert_eq!(status(unsafe { fmi2DoStep(c, 0.0, 0.1, 1) }), Status::Error);
+    assert_eq!(status(unsafe { fmi2Reset(c) }), Status::Error);
     unsafe { fmi2FreeInstance(c) };
     for bogus in [
         std::ptr::null_mut(),
         8 as *mut c_void,
         usize::MAX as *mut c_void,
     ] {
-        assert_eq!(fmi2Terminate(bogus), Status::Error);
+        assert_eq!(status(unsafe { fmi2Terminate(bogus) }), Status::Error);
         unsafe { fmi2FreeInstance(bogus) };
     }
 }
 
 #[test]
 fn null_arrays_are_refused() {
-    let f = Fmu::new("null");
+    let f = HPIS.instance("null");
     f.init();
     let mut out = [0.0];
     assert_eq!(
-        unsafe { fmi2GetReal(f.c, std::ptr::null(), 1, out.as_mut_ptr()) },
+        status(unsafe { fmi2GetReal(f.c(), std::ptr::null(), 1, out.as_mut_ptr()) }),
         Status::Error
     );
     assert!(f.last_log().contains("vr[]"));
-    let f = Fmu::new("null2");
+    let f = HPIS.instance("null2");
     f.init();
     assert_eq!(
-        unsafe { fmi2GetReal(f.c, [vr::BODY_ACC].as_ptr(), 1, std::ptr::null_mut()) },
+        status(unsafe { fmi2GetReal(f.c(), [vr::BODY_ACC].as_ptr(), 1, std::ptr::null_mut()) }),
         Status::Error
     );
     // nvr = 0 with NULL arrays is fine.
-    let f = Fmu::new("null3");
+    let f = HPIS.instance("null3");
     f.init();
     assert_eq!(
-        unsafe { fmi2GetReal(f.c, std::ptr::null(), 0, std::ptr::null_mut()) },
+        status(unsafe { fmi2GetReal(f.c(), std::ptr::null(), 0, std::ptr::null_mut()) }),
         Status::Ok
     );
 }
 
 #[test]
 fn step_arguments_are_checked() {
-    let f = Fmu::new("args");
+    let f = HPIS.instance("args");
     f.init();
     assert_eq!(f.step(0.5, 0.1), Status::Error);
     assert!(
@@ -411,19 +402,19 @@ fn step_arguments_are_checked() {
         f.last_log()
     );
     for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-        let g = Fmu::new("h");
+        let g = HPIS.instance("h");
         g.init();
         assert_eq!(g.step(0.0, h), Status::Error, "h = {h}");
         assert!(g.last_log().contains("communicationStepSize"));
     }
-    let g = Fmu::new("stop");
+    let g = HPIS.instance("stop");
     assert_eq!(g.setup(0.0, Some(1.0)), Status::Ok);
     g.enter();
     g.exit();
     assert_eq!(g.step(0.0, 2.0), Status::Error);
     assert!(g.last_log().contains("stopTime"));
     // Tiny and huge steps are legal.
-    let g = Fmu::new("tiny");
+    let g = HPIS.instance("tiny");
     g.init();
     assert_eq!(g.step(0.0, 1e-12), Status::Ok, "{:?}", g.take_log());
     assert_eq!(
@@ -432,59 +423,64 @@ fn step_arguments_are_checked() {
         "{:?}",
         g.take_log()
     );
-    let g = Fmu::new("huge");
+    let g = HPIS.instance("huge");
     g.init();
     assert_eq!(g.step(0.0, 1e3), Status::Ok, "{:?}", g.take_log());
 }
 
 #[test]
 fn status_queries() {
-    let f = Fmu::new("status");
+    let f = HPIS.instance("status");
     f.init();
     f.run(0.0, 0.5, 0.1);
     let mut t = 0.0;
     assert_eq!(
-        unsafe { fmi2GetRealStatus(f.c, hpis::fmi2::types::LAST_SUCCESSFUL_TIME, &mut t) },
+        status(unsafe { fmi2GetRealStatus(f.c(), fmi2LastSuccessfulTime, &mut t) }),
         Status::Ok
     );
     assert!((t - 0.5).abs() < 1e-12);
     let mut b = 1;
     assert_eq!(
-        unsafe { fmi2GetBooleanStatus(f.c, hpis::fmi2::types::TERMINATED, &mut b) },
+        status(unsafe { fmi2GetBooleanStatus(f.c(), fmi2Terminated, &mut b) }),
         Status::Ok
     );
     assert_eq!(b, 0);
-    let mut s = Status::Ok;
+    let mut s = fmi2_test_master::sys::fmi2OK;
     // A status the FMU cannot give is fmi2Discard, and the instance carries on.
-    assert_eq!(unsafe { fmi2GetStatus(f.c, 0, &mut s) }, Status::Discard);
+    assert_eq!(
+        status(unsafe { fmi2GetStatus(f.c(), 0, &mut s) }),
+        Status::Discard
+    );
     assert!(f.last_log().contains("Pending"));
     assert_eq!(f.step(0.5, 0.1), Status::Ok);
-    let g = Fmu::new("dd");
+    let g = HPIS.instance("dd");
     g.init();
     assert_eq!(
-        fmi2GetDirectionalDerivative(
-            g.c,
-            std::ptr::null(),
-            0,
-            std::ptr::null(),
-            0,
-            std::ptr::null(),
-            std::ptr::null_mut()
-        ),
+        status(unsafe {
+            fmi2GetDirectionalDerivative(
+                g.c(),
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                std::ptr::null_mut(),
+            )
+        }),
         Status::Error
     );
     assert!(g.last_log().contains("providesDirectionalDerivative"));
-    let g = Fmu::new("cancel");
+    let g = HPIS.instance("cancel");
     g.init();
-    assert_eq!(fmi2CancelStep(g.c), Status::Error);
+    assert_eq!(status(unsafe { fmi2CancelStep(g.c()) }), Status::Error);
 }
 
 #[test]
 fn debug_logging_categories_are_honoured() {
-    let f = Fmu::new("log");
+    let f = HPIS.instance("log");
     let cats = [c"logCalls".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) },
+        status(unsafe { fmi2SetDebugLogging(f.c(), 1, 1, cats.as_ptr()) }),
         Status::Ok
     );
     f.init();
@@ -495,12 +491,12 @@ fn debug_logging_categories_are_honoured() {
     );
     let bad = [c"logNoSuchThing".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetDebugLogging(f.c, 1, 1, bad.as_ptr()) },
+        status(unsafe { fmi2SetDebugLogging(f.c(), 1, 1, bad.as_ptr()) }),
         Status::Error
     );
     assert!(f.last_log().contains("logNoSuchThing") && f.last_log().contains("logEvents"));
     // Off: no call logging.
-    let g = Fmu::new("quiet");
+    let g = HPIS.instance("quiet");
     g.init();
     g.run(0.0, 0.1, 0.01);
     assert!(g.take_log().is_empty());
@@ -508,11 +504,11 @@ fn debug_logging_categories_are_honoured() {
 
 #[test]
 fn strings_and_constants() {
-    let f = Fmu::new("str");
+    let f = HPIS.instance("str");
     f.init();
     let mut p: *const c_char = std::ptr::null();
     assert_eq!(
-        unsafe { fmi2GetString(f.c, [vr::MODEL_VERSION].as_ptr(), 1, &mut p) },
+        status(unsafe { fmi2GetString(f.c(), [vr::MODEL_VERSION].as_ptr(), 1, &mut p) }),
         Status::Ok
     );
     assert_eq!(
@@ -521,7 +517,7 @@ fn strings_and_constants() {
     );
     let v = [c"9".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetString(f.c, [vr::MODEL_VERSION].as_ptr(), 1, v.as_ptr()) },
+        status(unsafe { fmi2SetString(f.c(), [vr::MODEL_VERSION].as_ptr(), 1, v.as_ptr()) }),
         Status::Error
     );
     assert!(f.last_log().contains("cannot be set"), "{}", f.last_log());
@@ -530,11 +526,11 @@ fn strings_and_constants() {
 #[test]
 fn instances_on_threads_agree_with_sequential_runs() {
     let run = |seed: i32| {
-        let f = Fmu::new("thread");
+        let f = HPIS.instance("thread");
         f.set_integer(&[vr::SEED], &[seed]);
         f.init();
         f.run(0.0, 5.0, 0.05);
-        f.rms()
+        rms(&f)
     };
     let sequential: Vec<Vec<f64>> = (1..=4).map(run).collect();
     let parallel: Vec<Vec<f64>> = std::thread::scope(|s| {
@@ -549,15 +545,15 @@ fn instances_on_threads_agree_with_sequential_runs() {
     assert_ne!(sequential[0], sequential[1], "seeds give different roads");
 }
 
-/// The accuracy promise for communication steps: over a 60 s class-B run the RMS
+/// The accuracy promise for communication steps: over a 60 s class-B run the RMS
 /// outputs with 1 ms and 100 ms communication steps differ by less than 0.5 %.
 #[test]
 fn rms_does_not_depend_on_the_communication_step() {
     let run = |h: f64| {
-        let f = Fmu::new("comm");
+        let f = HPIS.instance("comm");
         f.init();
         assert_eq!(f.run(0.0, 60.0, h), Status::Ok);
-        f.rms()
+        rms(&f)
     };
     let (fine, coarse, odd) = (run(0.001), run(0.1), run(0.0173));
     let d = max_rel(&fine, &coarse);
@@ -570,11 +566,11 @@ fn rms_does_not_depend_on_the_communication_step() {
 #[test]
 fn internal_step_refinement_changes_rms_by_less_than_half_a_percent() {
     let run = |dt: f64| {
-        let f = Fmu::new("dt");
+        let f = HPIS.instance("dt");
         f.set_real(&[vr::DT], &[dt]);
         f.init();
         assert_eq!(f.run(0.0, 60.0, 0.1), Status::Ok);
-        f.rms()
+        rms(&f)
     };
     let coarse = run(0.005);
     let fine = run(0.0005);
@@ -585,10 +581,10 @@ fn internal_step_refinement_changes_rms_by_less_than_half_a_percent() {
 
 #[test]
 fn stops_and_lift_offs_are_counted_and_logged_as_events() {
-    let f = Fmu::new("events");
+    let f = HPIS.instance("events");
     let cats = [c"logEvents".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) },
+        status(unsafe { fmi2SetDebugLogging(f.c(), 1, 1, cats.as_ptr()) }),
         Status::Ok
     );
     f.set_integer(&[vr::ROAD_SOURCE], &[2]);
@@ -621,7 +617,7 @@ fn stops_and_lift_offs_are_counted_and_logged_as_events() {
 #[test]
 fn a_strut_driven_into_its_gas_singularity_stops_with_an_error_and_a_state_to_go_back_to() {
     // No stops and no damping: nothing keeps the strut from its singularity but the gas.
-    let f = Fmu::new("singular");
+    let f = HPIS.instance("singular");
     f.set_integer(&[vr::ROAD_SOURCE, vr::LAYOUT], &[2, 1]);
     f.set_real(&[vr::K_STOP, vr::C_STOP, vr::CP], &[0.0, 0.0, 0.0]);
     f.init();
@@ -636,7 +632,10 @@ fn a_strut_driven_into_its_gas_singularity_stops_with_an_error_and_a_state_to_go
     );
     // Diagnostics still work, and the state taken before the failing step restores.
     assert!(f.get_real(&[vr::SWS_FRONT]).is_ok());
-    assert_eq!(fmi2SetFMUstate(f.c, before), Status::Ok);
+    assert_eq!(
+        status(unsafe { fmi2SetFMUstate(f.c(), before) }),
+        Status::Ok
+    );
     assert_eq!(f.run(0.5, 1.0, 0.01), Status::Ok, "{:?}", f.take_log());
 }
 
@@ -646,7 +645,7 @@ fn input_derivatives_ramp_the_road_within_a_step() {
     // 1 ms steps (to the ramp's discretisation), and beat holding the value.
     let ramp = |t: f64| 0.02 * t;
     let run = |h: f64, slopes: bool| {
-        let f = Fmu::new("ramp");
+        let f = HPIS.instance("ramp");
         f.set_integer(&[vr::ROAD_SOURCE], &[2]);
         f.init();
         let n = (2.0 / h).round() as usize;
@@ -656,15 +655,15 @@ fn input_derivatives_ramp_the_road_within_a_step() {
             if slopes {
                 let order = [1, 1];
                 let v = [0.02, 0.02];
-                let r = unsafe {
+                let r = status(unsafe {
                     fmi2SetRealInputDerivatives(
-                        f.c,
+                        f.c(),
                         [vr::ZR_FRONT, vr::ZR_REAR].as_ptr(),
                         2,
                         order.as_ptr(),
                         v.as_ptr(),
                     )
-                };
+                });
                 assert_eq!(r, Status::Ok, "{:?}", f.take_log());
             }
             assert_eq!(f.step(t, h), Status::Ok);
@@ -686,17 +685,17 @@ fn input_derivatives_ramp_the_road_within_a_step() {
         err(&held)
     );
     // Order 2 is refused: the FMU interpolates linearly.
-    let f = Fmu::new("order");
+    let f = HPIS.instance("order");
     f.init();
-    let r = unsafe {
+    let r = status(unsafe {
         fmi2SetRealInputDerivatives(
-            f.c,
+            f.c(),
             [vr::ZR_FRONT].as_ptr(),
             1,
             [2].as_ptr(),
             [1.0].as_ptr(),
         )
-    };
+    });
     assert_eq!(r, Status::Error);
     assert!(f.last_log().contains("order 2"));
 }
@@ -713,7 +712,7 @@ fn a_shared_road_changes_no_result_and_no_state() {
         v.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     };
     let run = |stop: Option<f64>, track: i32| {
-        let fmu = Fmu::new("shared-road");
+        let fmu = HPIS.instance("shared-road");
         assert_eq!(fmu.set_real(&[vr::ROAD_DS], &[0.0025]), Status::Ok);
         assert_eq!(fmu.set_integer(&[vr::REAR_TRACK], &[track]), Status::Ok);
         assert_eq!(fmu.setup(0.0, stop), Status::Ok);
@@ -721,7 +720,7 @@ fn a_shared_road_changes_no_result_and_no_state() {
         assert_eq!(fmu.exit(), Status::Ok);
         assert_eq!(fmu.run(0.0, 3.7, 0.01), Status::Ok, "{:?}", fmu.take_log());
         let s = fmu.get_state();
-        let bytes = fmu.serialize(s);
+        let bytes = unsafe { fmu.serialize(s) };
         assert_eq!(fmu.run(3.7, 6.0, 0.01), Status::Ok, "{:?}", fmu.take_log());
         (bytes, outputs(&fmu))
     };
@@ -732,9 +731,12 @@ fn a_shared_road_changes_no_result_and_no_state() {
         assert!(first.0 == second.0, "track {track}: states differ");
         assert_eq!(own.1, first.1, "track {track}");
         assert_eq!(own.1, second.1, "track {track}");
-        let restored = Fmu::new("restored");
+        let restored = HPIS.instance("restored");
         let s = restored.deserialize(&first.0).expect("its own state");
-        assert_eq!(fmi2SetFMUstate(restored.c, s), Status::Ok);
+        assert_eq!(
+            status(unsafe { fmi2SetFMUstate(restored.c(), s) }),
+            Status::Ok
+        );
         assert_eq!(restored.run(3.7, 6.0, 0.01), Status::Ok);
         assert_eq!(own.1, outputs(&restored), "track {track}: restored");
     }

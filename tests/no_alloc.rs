@@ -1,15 +1,15 @@
-//! fmi2DoStep does no heap allocation in steady state (issue 5).
+//! fmi2DoStep does no heap allocation in steady state.
 //!
 //! A counting `#[global_allocator]` (it covers the FMU's Rust code: the test binary links the
 //! crate) counts the allocations made on this thread while armed; the exported fmi2* functions
-//! are called in-process as an importer would (see `common`), logging off. Each case warms up
-//! past `t_settle` (the RMS accumulation starts there, a step is split at it), then steps on.
-//! A failing case prints where the first allocations came from.
+//! are called in-process as an importer would (the test master, see `common`), logging off.
+//! Each case warms up past `t_settle` (the RMS accumulation starts there, a step is split at
+//! it), then steps on. A failing case prints where the first allocations came from.
 
 mod common;
 
-use common::Fmu;
-use hpis::binding::vr;
+use common::{HPIS, Status, rms};
+use hpis::fmi::vr;
 use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
 use std::cell::{Cell, RefCell};
 
@@ -100,23 +100,17 @@ struct Case {
 
 /// Sets one case up, steps to `t_warm`, then counts the allocations of `n` more steps.
 fn count(case: &Case, t_warm: f64, n: usize) -> (u64, u64, Vec<String>) {
-    let fmu = Fmu::new("no_alloc");
-    assert_eq!(
-        fmu.set_integer(&[vr::LAYOUT], &[case.layout]),
-        hpis::fmi2::types::Status::Ok
-    );
+    let fmu = HPIS.instance("no_alloc");
+    assert_eq!(fmu.set_integer(&[vr::LAYOUT], &[case.layout]), Status::Ok);
     if let Some(ds) = case.road_ds {
-        assert_eq!(
-            fmu.set_real(&[vr::ROAD_DS], &[ds]),
-            hpis::fmi2::types::Status::Ok
-        );
+        assert_eq!(fmu.set_real(&[vr::ROAD_DS], &[ds]), Status::Ok);
     }
-    assert_eq!(fmu.setup(0.0, case.stop), hpis::fmi2::types::Status::Ok);
-    assert_eq!(fmu.enter(), hpis::fmi2::types::Status::Ok);
-    assert_eq!(fmu.exit(), hpis::fmi2::types::Status::Ok);
+    assert_eq!(fmu.setup(0.0, case.stop), Status::Ok);
+    assert_eq!(fmu.enter(), Status::Ok);
+    assert_eq!(fmu.exit(), Status::Ok);
     assert_eq!(
         fmu.run(0.0, t_warm, case.comm),
-        hpis::fmi2::types::Status::Ok,
+        Status::Ok,
         "{:?}",
         fmu.take_log()
     );
@@ -131,12 +125,12 @@ fn count(case: &Case, t_warm: f64, n: usize) -> (u64, u64, Vec<String>) {
         }
     });
     assert!(
-        status.iter().all(|s| *s == hpis::fmi2::types::Status::Ok),
+        status.iter().all(|s| *s == Status::Ok),
         "a step failed: {:?}",
         fmu.take_log()
     );
     // The run really went on: the RMS outputs are there.
-    assert!(fmu.rms().iter().all(|r| r.is_finite() && *r > 0.0));
+    assert!(rms(&fmu).iter().all(|r| r.is_finite() && *r > 0.0));
     assert!(
         fmu.take_log().is_empty(),
         "logging is off: no line expected"
@@ -177,11 +171,11 @@ fn the_counting_allocator_sees_allocations() {
 fn the_counting_allocator_sees_the_fmus_own_allocations() {
     // fmi2ExitInitializationMode builds the simulation (its road buffer is a Vec): if this
     // count were 0, the allocator would not be watching the FMU's code.
-    let fmu = Fmu::new("no_alloc");
-    assert_eq!(fmu.setup(0.0, None), hpis::fmi2::types::Status::Ok);
-    assert_eq!(fmu.enter(), hpis::fmi2::types::Status::Ok);
+    let fmu = HPIS.instance("no_alloc");
+    assert_eq!(fmu.setup(0.0, None), Status::Ok);
+    assert_eq!(fmu.enter(), Status::Ok);
     let (n, _, _) = allocations_in(|| {
-        assert_eq!(fmu.exit(), hpis::fmi2::types::Status::Ok);
+        assert_eq!(fmu.exit(), Status::Ok);
     });
     assert!(n > 0, "no allocation seen in fmi2ExitInitializationMode");
 }

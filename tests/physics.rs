@@ -1,5 +1,5 @@
 //! Physics against physics: closed-form equilibria, the linearised eigenfrequencies of
-//! MODEL.md section 5, the S2 limits of section 3, energy conservation without damping, and
+//! docs/MODEL.md §5, the S2 limits of §3, energy conservation without damping, and
 //! stability and accuracy over the whole tuning box.
 
 use hpis::model::halfcar::{NY, Vehicle};
@@ -209,14 +209,14 @@ fn linear_model_frequencies(p: &Params) -> Vec<f64> {
 }
 
 #[test]
-fn linearised_eigenfrequencies_match_model_md_and_the_linear_model() {
+fn linearised_eigenfrequencies_match_the_specification_and_the_linear_model() {
     let nominal = Params {
         layout: Layout::S0,
         ..external()
     };
     let f = eigenfrequencies(&nominal);
     assert_eq!(f.len(), 4, "{f:?}");
-    // MODEL.md section 5: body ~0.71 Hz (heave and pitch), wheel hop ~7.2 Hz rear, ~7.8 Hz front.
+    // docs/MODEL.md §5: body ~0.71 Hz (heave and pitch), wheel hop ~7.2 Hz rear, ~7.8 Hz front.
     for (got, want) in f.iter().zip([0.71, 0.71, 7.2, 7.8]) {
         assert!((got / want - 1.0).abs() < 0.01, "{f:?}");
     }

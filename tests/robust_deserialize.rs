@@ -1,7 +1,7 @@
-//! Issue 4, part 2: fmi2DeSerializeFMUstate fed arbitrary byte strings and mutations of real
+//! fmi2DeSerializeFMUstate fed arbitrary byte strings and mutations of real
 //! serialized states.
 //!
-//! The serialized format (src/fmi2/state.rs): `HPIS-FMU` magic, u32 format version, u16 GUID
+//! The serialized format (the adapter's `state` module, `crates/fmi2-export`): `HPIS-FMU` magic, u32 format version, u16 GUID
 //! length + GUID, u64 payload length + payload (postcard), CRC-32 of everything before.
 //!
 //! - Mutations that leave the checksum and length fields as they are (truncation, bit flips,
@@ -20,12 +20,10 @@
 
 mod common;
 
-use common::Fmu;
-use hpis::binding::{GUID, Hpis, vr};
-use hpis::fmi2::abi::*;
-use hpis::fmi2::model::Model;
-use hpis::fmi2::types::{FmuStatePtr, LAST_SUCCESSFUL_TIME, Status};
-use hpis::fmi2::vars::{Causality, FmiType};
+use common::{Fmu, HPIS, Status, status};
+use fmi2_export::{Causality, FmiType, Model};
+use fmi2_test_master::sys::{fmi2FMUstate, fmi2LastSuccessfulTime};
+use hpis::fmi::*;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::ffi::c_char;
@@ -36,6 +34,8 @@ use std::time::Duration;
 // ------------------------------------------------------------------ the format, independently
 
 const MAGIC: &[u8; 8] = b"HPIS-FMU";
+/// The format version the FMU writes (and the only one it reads).
+const FORMAT: u32 = 2;
 
 /// Header length before the payload: magic, version, GUID length, GUID, payload length.
 fn header_len(guid_len: usize) -> usize {
@@ -54,7 +54,7 @@ fn payload(state: &[u8]) -> &[u8] {
 fn wrap(payload: &[u8]) -> Vec<u8> {
     let mut out = Vec::new();
     out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&1u32.to_le_bytes());
+    out.extend_from_slice(&FORMAT.to_le_bytes());
     out.extend_from_slice(&(GUID.len() as u16).to_le_bytes());
     out.extend_from_slice(GUID.as_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
@@ -82,55 +82,55 @@ fn pool() -> &'static [(String, Vec<u8>)] {
         let mut p = Vec::new();
         let mut take = |name: &str, f: &Fmu| {
             let s = f.get_state();
-            p.push((name.to_string(), f.serialize(s)));
+            p.push((name.to_string(), unsafe { f.serialize(s) }));
         };
-        let f = Fmu::new("instantiated");
+        let f = HPIS.instance("instantiated");
         take("instantiated", &f);
-        let f = Fmu::new("init");
+        let f = HPIS.instance("init");
         f.setup(0.0, None);
         f.enter();
         take("initialization-mode", &f);
         for layout in 1..=3 {
-            let f = Fmu::new("run");
+            let f = HPIS.instance("run");
             f.set_integer(&[vr::LAYOUT], &[layout]);
             f.init();
             take(&format!("layout{layout}-t0"), &f);
             assert_eq!(f.run(0.0, 2.5, 0.01), Status::Ok);
             take(&format!("layout{layout}-t2.5"), &f);
         }
-        let f = Fmu::new("independent");
+        let f = HPIS.instance("independent");
         f.set_integer(&[vr::REAR_TRACK, vr::SEED], &[3, 77]);
         f.init();
         f.run(0.0, 1.0, 0.05);
         take("independent-track", &f);
-        let f = Fmu::new("external");
+        let f = HPIS.instance("external");
         f.set_integer(&[vr::ROAD_SOURCE], &[2]);
         f.init();
         f.set_real(&[vr::ZR_FRONT, vr::ZR_REAR], &[0.01, -0.005]);
         let d = [0.02, 0.0];
-        unsafe {
+        status(unsafe {
             fmi2SetRealInputDerivatives(
-                f.c,
+                f.c(),
                 [vr::ZR_FRONT, vr::ZR_REAR].as_ptr(),
                 2,
                 [1, 1].as_ptr(),
                 d.as_ptr(),
             )
-        };
+        });
         f.run(0.0, 1.0, 0.1);
         take("external-road-ramp", &f);
-        let f = Fmu::new("stop");
+        let f = HPIS.instance("stop");
         f.setup(-1.0, Some(4.0));
         f.enter();
         f.exit();
         f.run(-1.0, 0.5, 0.1);
         take("stop-time", &f);
-        let f = Fmu::new("terminated");
+        let f = HPIS.instance("terminated");
         f.init();
         f.run(0.0, 1.0, 0.1);
-        fmi2Terminate(f.c);
+        status(unsafe { fmi2Terminate(f.c()) });
         take("terminated", &f);
-        let f = Fmu::new("error");
+        let f = HPIS.instance("error");
         f.init();
         f.run(0.0, 1.0, 0.1);
         f.step(7.0, 0.1);
@@ -151,8 +151,6 @@ struct Counts {
     step_refused: AtomicU64,
     outputs_ok: AtomicU64,
     outputs_refused: AtomicU64,
-    known_fields: AtomicU64,
-    known_failures: AtomicU64,
 }
 
 fn counts() -> &'static Counts {
@@ -196,14 +194,14 @@ fn reason(f: &Fmu, function: &str) -> Result<String, String> {
 }
 
 /// Deserializes `bytes`; `Ok(Some(state))` if accepted, `Ok(None)` if refused with a reason.
-fn deserialize(f: &Fmu, bytes: &[u8]) -> Result<Option<FmuStatePtr>, String> {
+fn deserialize(f: &Fmu, bytes: &[u8]) -> Result<Option<fmi2FMUstate>, String> {
     let c = counts();
     c.strings.fetch_add(1, Relaxed);
     c.bytes.fetch_add(bytes.len() as u64, Relaxed);
-    let mut s: FmuStatePtr = std::ptr::null_mut();
-    let st = unsafe {
-        fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s)
-    };
+    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    let st = status(unsafe {
+        fmi2DeSerializeFMUstate(f.c(), bytes.as_ptr() as *const c_char, bytes.len(), &mut s)
+    });
     match st {
         Status::Ok if !s.is_null() => {
             c.accepted.fetch_add(1, Relaxed);
@@ -223,10 +221,10 @@ fn deserialize(f: &Fmu, bytes: &[u8]) -> Result<Option<FmuStatePtr>, String> {
 
 /// What an accepted state must do: be restorable, give finite outputs or a reason, step or
 /// refuse with a reason, and serialize into bytes that are accepted again.
-fn behave(f: &Fmu, s: FmuStatePtr, t: Option<f64>) -> Result<(), String> {
+fn behave(f: &Fmu, s: fmi2FMUstate, t: Option<f64>) -> Result<(), String> {
     let c = counts();
     let restore = || -> Result<(), String> {
-        match fmi2SetFMUstate(f.c, s) {
+        match status(unsafe { fmi2SetFMUstate(f.c(), s) }) {
             Status::Ok => Ok(()),
             o => Err(format!(
                 "fmi2SetFMUstate of an accepted state returned {o:?}: {:?}",
@@ -255,7 +253,7 @@ fn behave(f: &Fmu, s: FmuStatePtr, t: Option<f64>) -> Result<(), String> {
     read()?;
     restore()?;
     let mut last = f64::NAN;
-    unsafe { fmi2GetRealStatus(f.c, LAST_SUCCESSFUL_TIME, &mut last) };
+    status(unsafe { fmi2GetRealStatus(f.c(), fmi2LastSuccessfulTime, &mut last) });
     f.take_log();
     restore()?;
     if let Some(mut t) = t {
@@ -278,14 +276,14 @@ fn behave(f: &Fmu, s: FmuStatePtr, t: Option<f64>) -> Result<(), String> {
     // Its own serialization round-trips.
     restore()?;
     let mut n = 0usize;
-    if unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) } != Status::Ok {
+    if status(unsafe { fmi2SerializedFMUstateSize(f.c(), s, &mut n) }) != Status::Ok {
         return Err(format!(
             "an accepted state does not serialize: {:?}",
             f.take_log()
         ));
     }
-    let again = f.serialize(s);
-    let g = Fmu::new("again");
+    let again = unsafe { f.serialize(s) };
+    let g = HPIS.instance("again");
     match deserialize(&g, &again)? {
         Some(_) => Ok(()),
         None => Err(format!(
@@ -302,94 +300,8 @@ fn payload_time(p: &[u8]) -> Option<f64> {
         .filter(|t| t.is_finite())
 }
 
-/// Byte ranges of a real payload where nonsense values hit known bugs: the instance time
-/// (BUG-2) and the internal road's state, from its generator to its start time (BUG-3, BUG-4).
-/// Found from the payload itself: the model's parameters appear twice (the binding's copy and
-/// the simulation's), the road follows the second copy, and ends with its sample rate
-/// `speed/road_ds` (400 1/s in every pool state) followed by two more f64.
-fn known_bug_ranges(p: &[u8]) -> Vec<std::ops::Range<usize>> {
-    let mut r = Vec::with_capacity(2);
-    r.push(1..9);
-    let params = if p[17] == 0 { 18 } else { 26 };
-    let probe = &p[params..params + 64];
-    let second = (params + 1..p.len() - 64).find(|&i| &p[i..i + 64] == probe);
-    let rate = 400f64.to_le_bytes();
-    let rate_at = (0..p.len() - 8).rev().find(|&i| p[i..i + 8] == rate);
-    if let (Some(s2), Some(ra)) = (second, rate_at) {
-        // Inputs (2 f64), input slopes (2 f64), start time (f64), the simulation's Option tag.
-        let len = s2 - params - (16 + 16 + 8 + 1);
-        r.push(s2 + len..ra + 24);
-    }
-    r
-}
-
-/// Whether `edited` differs from the real `original` payload only inside known-bug ranges.
-fn only_known_bug_fields(original: &[u8], edited: &[u8]) -> bool {
-    let ranges = known_bug_ranges(original);
-    original.len() == edited.len()
-        && original
-            .iter()
-            .zip(edited)
-            .enumerate()
-            .all(|(i, (a, b))| a == b || ranges.iter().any(|r| r.contains(&i)))
-}
-
-/// Whether an edited payload (possibly shifted by insertions or deletions) differs from the
-/// real one somewhere at or before the end of a known-bug range.
-fn reaches_known_bug_fields(original: &[u8], edited: &[u8]) -> bool {
-    let first = original.iter().zip(edited).position(|(a, b)| a != b);
-    let first = first.unwrap_or(original.len().min(edited.len()));
-    known_bug_ranges(original).iter().any(|r| first < r.end)
-}
-
-/// Whether a failure is one of the known bugs: a hang with extreme parameters (BUG-1), or the
-/// road's index overflow or evicted-sample assertion (fmi2Fatal) or a run-away step after an
-/// edit that reaches the time or road fields (BUG-2/3/4).
-fn known_failure(msg: &str, reaches_time_or_road: bool, bytes: &[u8]) -> bool {
-    let hang = msg.contains("no answer within");
-    let road_panic = msg.contains("attempt to add with overflow") || msg.contains("evicted");
-    (hang && !extreme_parameters(bytes).is_empty())
-        || (reaches_time_or_road && (hang || road_panic))
-}
-
-/// The Real parameters of a state (read without building its simulation) that are more than a
-/// million times larger or smaller than their start values.
-fn extreme_parameters(bytes: &[u8]) -> Vec<String> {
-    let f = Fmu::new("diagnose");
-    let Ok(s) = f.deserialize(bytes) else {
-        return vec![];
-    };
-    if fmi2SetFMUstate(f.c, s) != Status::Ok {
-        return vec![];
-    }
-    let fresh = Fmu::new("starts");
-    fresh.setup(0.0, None);
-    fresh.enter();
-    <Hpis as Model>::variables()
-        .iter()
-        .filter(|v| v.causality == Causality::Parameter && v.kind.fmi_type() == FmiType::Real)
-        .filter_map(|v| {
-            let x = f.get_real(&[v.vr]).ok()?[0];
-            let s0 = fresh.get_real(&[v.vr]).ok()?[0];
-            let scale = s0.abs().max(1.0);
-            (x.abs() > 1e6 * scale || (x != 0.0 && x.abs() < 1e-6 * s0.abs()))
-                .then(|| format!("{} = {x:e}", v.name))
-        })
-        .collect()
-}
-
 /// Deserializes and, if accepted, checks behaviour; all under a watchdog.
 fn check_bytes(bytes: Vec<u8>, must_refuse: bool) -> Result<(), TestCaseError> {
-    check_bytes_with(bytes, must_refuse, true)
-}
-
-/// As [`check_bytes`]; `behave_too = false` only deserializes (for nonsense in known-bug
-/// fields, which would hang or panic the behaviour check: see the `bug_*` tests).
-fn check_bytes_with(
-    bytes: Vec<u8>,
-    must_refuse: bool,
-    behave_too: bool,
-) -> Result<(), TestCaseError> {
     let time = (bytes.len() > header_len(GUID.len()) + 4)
         .then(|| {
             let h = header_len(GUID.len());
@@ -400,11 +312,10 @@ fn check_bytes_with(
     let job = Send_(bytes.clone());
     std::thread::spawn(move || {
         let job = job;
-        let f = Fmu::new("fuzz");
+        let f = HPIS.instance("fuzz");
         let r = match deserialize(&f, &job.0) {
             Err(e) => Err(e),
             Ok(None) => Ok(false),
-            Ok(Some(_)) if !behave_too => Ok(true),
             Ok(Some(s)) => behave(&f, s, time).map(|()| true),
         };
         let _ = tx.send(r);
@@ -541,12 +452,6 @@ fn apply_header(b: &mut [u8], e: &HeaderEdit) -> bool {
     b != before.as_slice()
 }
 
-/// Whether to drive straight into the bugs ROBUSTNESS.md lists. They are fixed, so always;
-/// `HPIS_ROBUST_STEER=1` restores the old steering around them (for bisecting a regression).
-fn known_bugs() -> bool {
-    std::env::var_os("HPIS_ROBUST_STEER").is_none_or(|v| v != "1")
-}
-
 // ------------------------------------------------------------------ runners
 
 fn runner(default_cases: u32) -> TestRunner {
@@ -580,8 +485,7 @@ fn report(name: &str) {
     let s = format!(
         "robust_deserialize ({name}, cumulative in this binary): {} byte strings, {} bytes; \
          {} refused with a reason, {} accepted; of the accepted: {} steps OK, {} steps refused \
-         with a reason, {} output reads OK, {} refused with a reason; {} edits confined to \
-         known-bug fields (deserialized only), {} failures with a known-bug signature after edits reaching those fields",
+         with a reason, {} output reads OK, {} refused with a reason",
         c.strings.load(Relaxed),
         c.bytes.load(Relaxed),
         c.refused.load(Relaxed),
@@ -590,8 +494,6 @@ fn report(name: &str) {
         c.step_refused.load(Relaxed),
         c.outputs_ok.load(Relaxed),
         c.outputs_refused.load(Relaxed),
-        c.known_fields.load(Relaxed),
-        c.known_failures.load(Relaxed),
     );
     println!("{s}");
     let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("robust_deserialize.txt");
@@ -607,7 +509,7 @@ fn real_states_are_accepted_and_behave() {
     for (name, b) in pool() {
         let r = check_bytes(b.clone(), false);
         assert!(r.is_ok(), "{name}: {r:?}");
-        let f = Fmu::new("real");
+        let f = HPIS.instance("real");
         assert!(deserialize(&f, b).unwrap().is_some(), "{name} refused");
     }
 }
@@ -663,21 +565,7 @@ fn rechecksummed_nonsense_is_refused_or_behaves() {
             }
             wrap(&p)
         };
-        let h = header_len(GUID.len());
-        let known = b.len() == real.len()
-            && b[..h] == real[..h]
-            && only_known_bug_fields(payload(real), &b[h..b.len() - 4]);
-        if known && !known_bugs() {
-            counts().known_fields.fetch_add(1, Relaxed);
-        }
-        let touches = reaches_known_bug_fields(payload(real), &b[h.min(b.len())..]);
-        match check_bytes_with(b.clone(), false, !known || known_bugs()) {
-            Err(e) if !known_bugs() && known_failure(&e.to_string(), touches, &b) => {
-                counts().known_failures.fetch_add(1, Relaxed);
-                Ok(())
-            }
-            r => r,
-        }
+        check_bytes(b, false)
     });
     report("re-checksummed edits");
     if let Err(e) = result {
@@ -696,37 +584,14 @@ fn arbitrary_byte_strings_are_refused_or_behave() {
         }),
         proptest::collection::vec(any::<u8>(), 0..3500).prop_map(|v| wrap(&v)),
     ];
-    let result = runner(256).run(&strategy, |b| match check_bytes(b.clone(), false) {
-        Err(e) if !known_bugs() && known_failure(&e.to_string(), false, &b) => {
-            counts().known_failures.fetch_add(1, Relaxed);
-            Ok(())
-        }
-        r => r,
-    });
+    let result = runner(256).run(&strategy, |b| check_bytes(b, false));
     report("arbitrary bytes");
     if let Err(e) = result {
         panic!("{e}");
     }
 }
 
-#[test]
-fn known_bug_ranges_are_found_in_every_internal_road_state() {
-    for (name, b) in pool() {
-        let p = payload(b);
-        let r = known_bug_ranges(p);
-        if name.starts_with("external") || name == "instantiated" || name == "initialization-mode" {
-            continue;
-        }
-        assert_eq!(r.len(), 2, "{name}: {r:?}");
-        let road = r[1].len();
-        assert!(
-            (2000..10000).contains(&road),
-            "{name}: road block {road} bytes"
-        );
-    }
-}
-
-// ------------------------------------------------------------------ known bugs
+// ------------------------------------------------------------------ regressions of fixed bugs
 
 /// The real state at t = 2.5 s (S2, internal road) and its payload.
 fn state_at_2_5() -> (Vec<u8>, Vec<u8>) {
@@ -755,11 +620,11 @@ fn crafted_must_be_refused_or_step(payload: Vec<u8>, t: f64) {
     let bytes = wrap(&payload);
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let f = Fmu::new("crafted");
+        let f = HPIS.instance("crafted");
         let r = match f.deserialize(&bytes) {
             Err(_) => "refused".to_string(),
             Ok(s) => {
-                assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+                assert_eq!(status(unsafe { fmi2SetFMUstate(f.c(), s) }), Status::Ok);
                 let st = f.step(t, 0.01);
                 format!("step {st:?}: {:?}", f.take_log())
             }
@@ -772,9 +637,9 @@ fn crafted_must_be_refused_or_step(payload: Vec<u8>, t: f64) {
     }
 }
 
-/// BUG-2: the instance's time is not checked against its simulation's: a state claiming
-/// t = 1e6 s while its simulation is at 2.5 s is accepted, and the next 0.01 s step integrates
-/// a million seconds (2e8 internal steps).
+/// BUG-2 (fixed): the instance's time was not checked against its simulation's: a state
+/// claiming t = 1e6 s while its simulation was at 2.5 s was accepted, and the next 0.01 s step
+/// integrated a million seconds (2e8 internal steps).
 #[test]
 fn regression_crafted_state_time_far_from_its_simulation_runs_away() {
     let (_, mut p) = state_at_2_5();
@@ -782,9 +647,9 @@ fn regression_crafted_state_time_far_from_its_simulation_runs_away() {
     crafted_must_be_refused_or_step(p, 1e6);
 }
 
-/// BUG-3: the internal road's position is not bounded: `p0 = 1e12` (or a sample rate of 1e9)
-/// makes the next step generate ~1e12 road samples; `p0 = 1e30` overflows an index (a panic,
-/// fmi2Fatal, in builds with overflow checks).
+/// BUG-3 (fixed): the internal road's position was not bounded: `p0 = 1e12` (or a sample rate
+/// of 1e9) made the next step generate ~1e12 road samples; `p0 = 1e30` overflowed an index (a
+/// panic, fmi2Fatal, in builds with overflow checks).
 #[test]
 fn regression_crafted_state_road_position_hangs_or_panics() {
     for x in [1e12f64, 1e30] {
@@ -799,8 +664,8 @@ fn regression_crafted_state_road_position_hangs_or_panics() {
     crafted_must_be_refused_or_step(p, 2.5);
 }
 
-/// BUG-4: a road position behind the ring buffer's window (`p0 = -5`), or a ring shrunk to one
-/// sample, reads evicted samples: a debug assertion (fmi2Fatal) in builds with debug
+/// BUG-4 (fixed): a road position behind the ring buffer's window (`p0 = -5`), or a ring shrunk
+/// to one sample, read evicted samples: a debug assertion (fmi2Fatal) in builds with debug
 /// assertions, silently wrong road heights in release builds.
 #[test]
 fn regression_crafted_state_road_window_reads_evicted_samples() {
@@ -821,26 +686,26 @@ fn regression_crafted_state_road_window_reads_evicted_samples() {
     crafted_must_be_refused_or_step(q, 2.5);
 }
 
-/// BUG-5: the FMU refuses its own state: serialized shortly after startTime + t_settle (here
-/// at t = 2.01 s with the defaults, S2), the running sum of squares of a tyre-load index can be
-/// slightly negative (the exact road-integral correction), and fmi2DeSerializeFMUstate refuses
-/// it ("the RMS accumulator is inconsistent"). S1 too (t = 2.02 s with 5 ms steps); in-memory
-/// fmi2SetFMUstate is not affected.
+/// BUG-5 (fixed): the FMU refused its own state: serialized shortly after startTime + t_settle
+/// (here at t = 2.01 s with the defaults, S2), the running sum of squares of a tyre-load index
+/// could be slightly negative (the exact road-integral correction), and fmi2DeSerializeFMUstate
+/// refused it ("the RMS accumulator is inconsistent"). S1 too (t = 2.02 s with 5 ms steps);
+/// in-memory fmi2SetFMUstate was not affected.
 #[test]
 fn regression_own_state_just_after_t_settle_is_refused() {
-    let f = Fmu::new("settle");
+    let f = HPIS.instance("settle");
     f.init();
     assert_eq!(f.run(0.0, 2.01, 0.01), Status::Ok);
     let s = f.get_state();
-    let bytes = f.serialize(s);
-    let g = Fmu::new("restore");
+    let bytes = unsafe { f.serialize(s) };
+    let g = HPIS.instance("restore");
     let r = g.deserialize(&bytes);
     assert!(r.is_ok(), "refused: {}", g.last_log());
 }
 
-/// BUG-1 through the deserializer: fmi2DeSerializeFMUstate rebuilds the simulation, and with
-/// it runs the integrator's stability check, on the state's parameters. A state whose two
-/// copies of the parameters agree on an extreme but table-valid value (c_stop = 1e10) makes
+/// BUG-1 (fixed) through the deserializer: fmi2DeSerializeFMUstate rebuilds the simulation,
+/// and with it runs the integrator's stability check, on the state's parameters. A state whose
+/// two copies of the parameters agree on an extreme but table-valid value (c_stop = 1e10) made
 /// fmi2DeSerializeFMUstate itself spin forever.
 #[test]
 fn regression_crafted_state_with_extreme_parameters_hangs_the_deserializer() {
@@ -856,7 +721,7 @@ fn regression_crafted_state_with_extreme_parameters_hangs_the_deserializer() {
     let bytes = wrap(&p);
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let f = Fmu::new("crafted");
+        let f = HPIS.instance("crafted");
         let _ = tx.send(f.deserialize(&bytes).is_ok());
     });
     assert!(
@@ -895,17 +760,19 @@ fn write_fuzz_seeds() {
     std::fs::write(dir.join("seed-junk"), b"\x00HPIS-FMU\x01\x00\x00\x00").unwrap();
 }
 
-/// BUG-6 (found by cargo fuzz): a payload-length field near u64::MAX overflows the header
-/// arithmetic (`at + len + 4` in state::decode): a panic (fmi2Fatal) in builds with overflow
-/// checks (this test suite, fuzzing); release builds wrap and refuse the state.
+/// BUG-6 (found by cargo fuzz, fixed): a payload-length field near u64::MAX overflowed the
+/// header arithmetic (`at + len + 4` in the state decoder): a panic (fmi2Fatal) in builds with
+/// overflow checks (this test suite, fuzzing); release builds wrapped and refused the state.
 #[test]
 fn regression_payload_length_near_u64_max_overflows_the_decoder() {
     let (b, _) = state_at_2_5();
     let mut b = b;
     let at = header_len(GUID.len()) - 8;
     b[at..at + 8].copy_from_slice(&u64::MAX.to_le_bytes());
-    let f = Fmu::new("overflow");
-    let mut s: FmuStatePtr = std::ptr::null_mut();
-    let st = unsafe { fmi2DeSerializeFMUstate(f.c, b.as_ptr() as *const c_char, b.len(), &mut s) };
+    let f = HPIS.instance("overflow");
+    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    let st = status(unsafe {
+        fmi2DeSerializeFMUstate(f.c(), b.as_ptr() as *const c_char, b.len(), &mut s)
+    });
     assert_eq!(st, Status::Error, "{:?}", f.take_log());
 }

@@ -1,12 +1,13 @@
-//! Issue 4, part 5: faults and bad input, each with its exact behaviour.
+//! Faults and bad input, each with its exact behaviour.
 //!
 //! - Every parameter (generated from the variable table) with invalid values: those the table
 //!   forbids (not finite, <= 0 where it must be > 0, outside [min, max], not an enumeration
 //!   item, not 0/1) are refused by fmi2Set* with fmi2Error and a line naming the variable, the
 //!   value and the reason; extreme values the table allows (1e-300 ... f64::MAX) have the
 //!   outcome recorded in `GOLDEN` (accepted and simulated, or refused with a reason at
-//!   fmi2ExitInitializationMode or fmi2DoStep), except the ones that hang (BUG-1,
-//!   `bug_extreme_parameters_hang_the_stability_check`).
+//!   fmi2ExitInitializationMode or fmi2DoStep); those that hung the stability check before
+//!   BUG-1 was fixed also answer within a deadline
+//!   (`regression_extreme_parameters_hang_the_stability_check`).
 //! - Inputs NaN or infinite; inputs large enough to drive a strut into its stops (counted in
 //!   `stop_engagements`, logged under logEvents) and, with `k_stop = 0`, into the gas law's
 //!   singularity (fmi2Error naming the strut and the gas volume ratio; a state taken before
@@ -18,16 +19,12 @@
 
 mod common;
 
-use common::Fmu;
-use hpis::binding::{GUID, Hpis, vr};
-use hpis::fmi2::abi::*;
-use hpis::fmi2::model::Model;
-use hpis::fmi2::types::{
-    CO_SIMULATION, CallbackFunctions, FmuStatePtr, LAST_SUCCESSFUL_TIME, Status,
-};
-use hpis::fmi2::vars::{Causality, FmiType, Kind, VarInfo};
+use common::{Fmu, HPIS, Status, rms, status};
+use fmi2_export::{Causality, FmiType, Kind, Model, VarInfo};
+use fmi2_test_master::sys::{fmi2CallbackFunctions, fmi2FMUstate, fmi2LastSuccessfulTime};
+use fmi2_test_master::{Sink, alloc};
+use hpis::fmi::*;
 use std::ffi::{CString, c_void};
-use std::sync::Mutex;
 use std::time::Duration;
 
 fn vars() -> &'static [VarInfo] {
@@ -184,7 +181,7 @@ const HANGS: &[(&str, f64)] = &[
 
 /// Sets `v = x` on a fresh instance, then initializes and steps 0.5 s. The outcome, as text.
 fn outcome(v: &'static VarInfo, x: V) -> String {
-    let f = Fmu::new("fault");
+    let f = HPIS.instance("fault");
     let s = match x {
         V::R(x) => f.set_real(&[v.vr], &[x]),
         V::I(x) if v.kind.fmi_type() == FmiType::Boolean => f.set_boolean(&[v.vr], &[x]),
@@ -461,7 +458,7 @@ fn every_parameter_value_has_its_documented_outcome() {
         if !table_ok(v, x) {
             // Refused at once, naming the variable, the value and the reason.
             refused += 1;
-            let f = Fmu::new("refuse");
+            let f = HPIS.instance("refuse");
             let s = match x {
                 V::R(x) => f.set_real(&[v.vr], &[x]),
                 V::I(x) if v.kind.fmi_type() == FmiType::Boolean => f.set_boolean(&[v.vr], &[x]),
@@ -487,7 +484,7 @@ fn every_parameter_value_has_its_documented_outcome() {
                 ));
             }
             // And the refusal changed nothing: the instance recovers with its defaults.
-            assert_eq!(fmi2Reset(f.c), Status::Ok);
+            assert_eq!(status(unsafe { fmi2Reset(f.c()) }), Status::Ok);
             continue;
         }
         valid += 1;
@@ -515,10 +512,10 @@ fn every_parameter_value_has_its_documented_outcome() {
     );
 }
 
-/// BUG-1: table-valid extreme values make the integrator's stability check (the eigenvalues of
-/// the linearised step matrix) see NaN/inf, and nalgebra's eigenvalue iteration never ends:
-/// fmi2ExitInitializationMode does not return. The same check runs in fmi2SetReal of a
-/// tunable (c1, c2) while stepping.
+/// BUG-1 (fixed): table-valid extreme values made the integrator's stability check (the
+/// eigenvalues of the linearised step matrix) see NaN/inf, and nalgebra's eigenvalue iteration
+/// never ended: fmi2ExitInitializationMode did not return. The same check runs in fmi2SetReal
+/// of a tunable (c1, c2) while stepping.
 #[test]
 fn regression_extreme_parameters_hang_the_stability_check() {
     // All at once: each case on its own thread, one deadline.
@@ -534,7 +531,7 @@ fn regression_extreme_parameters_hang_the_stability_check() {
     // While stepping: a tunable.
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let f = Fmu::new("tunable");
+        let f = HPIS.instance("tunable");
         f.init();
         let _ = tx.send(format!("{:?}", f.set_real(&[vr::C1], &[1e300])));
     });
@@ -555,7 +552,9 @@ fn regression_extreme_parameters_hang_the_stability_check() {
 
 fn set_input_derivatives(f: &Fmu, vrs: &[u32], d: &[f64]) -> Status {
     let order = vec![1; vrs.len()];
-    unsafe { fmi2SetRealInputDerivatives(f.c, vrs.as_ptr(), vrs.len(), order.as_ptr(), d.as_ptr()) }
+    status(unsafe {
+        fmi2SetRealInputDerivatives(f.c(), vrs.as_ptr(), vrs.len(), order.as_ptr(), d.as_ptr())
+    })
 }
 
 #[test]
@@ -563,7 +562,7 @@ fn non_finite_inputs_and_input_derivatives_are_refused_in_every_state() {
     for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         for r in [vr::ZR_FRONT, vr::ZR_REAR] {
             for state in ["Instantiated", "InitializationMode", "StepComplete"] {
-                let f = Fmu::new("input");
+                let f = HPIS.instance("input");
                 assert_eq!(f.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
                 if state != "Instantiated" {
                     f.setup(0.0, None);
@@ -575,7 +574,7 @@ fn non_finite_inputs_and_input_derivatives_are_refused_in_every_state() {
                 assert_eq!(f.set_real(&[r], &[x]), Status::Error, "{state}: {r} = {x}");
                 let l = f.last_log();
                 assert!(l.contains("fmi2SetReal") && l.contains("finite"), "{l}");
-                let g = Fmu::new("derivative");
+                let g = HPIS.instance("derivative");
                 assert_eq!(g.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
                 if state != "Instantiated" {
                     g.setup(0.0, None);
@@ -598,7 +597,7 @@ fn non_finite_inputs_and_input_derivatives_are_refused_in_every_state() {
 fn enable_events(f: &Fmu) {
     let cats = [c"logEvents".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) },
+        status(unsafe { fmi2SetDebugLogging(f.c(), 1, 1, cats.as_ptr()) }),
         Status::Ok
     );
 }
@@ -612,7 +611,7 @@ fn stop_engagements(f: &Fmu) -> i32 {
 /// logEvents, and the outputs stay finite.
 #[test]
 fn a_big_road_step_drives_the_strut_into_its_stop_counted_and_logged() {
-    let f = Fmu::new("bump");
+    let f = HPIS.instance("bump");
     enable_events(&f);
     assert_eq!(f.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
     f.init();
@@ -632,7 +631,7 @@ fn a_big_road_step_drives_the_strut_into_its_stop_counted_and_logged() {
     let y = f.get_real(&outputs()).unwrap();
     assert!(y.iter().all(|y| y.is_finite()), "{y:?}");
     // And a pothole: the rebound stop.
-    let g = Fmu::new("pothole");
+    let g = HPIS.instance("pothole");
     enable_events(&g);
     assert_eq!(g.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
     g.init();
@@ -653,7 +652,7 @@ fn a_big_road_step_drives_the_strut_into_its_stop_counted_and_logged() {
 /// volume ratio; a state taken before restores and the run continues.
 #[test]
 fn the_gas_singularity_is_an_error_naming_the_strut_and_a_state_taken_before_restores() {
-    let f = Fmu::new("singular");
+    let f = HPIS.instance("singular");
     assert_eq!(f.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
     assert_eq!(f.set_real(&[vr::K_STOP], &[0.0]), Status::Ok);
     f.init();
@@ -687,7 +686,7 @@ fn the_gas_singularity_is_an_error_naming_the_strut_and_a_state_taken_before_res
     assert_eq!(f.step(t, 0.01), Status::Error);
     // The state taken before restores, with its inputs: the run goes on.
     assert_eq!(
-        fmi2SetFMUstate(f.c, before),
+        common::status(unsafe { fmi2SetFMUstate(f.c(), before) }),
         Status::Ok,
         "{:?}",
         f.take_log()
@@ -696,7 +695,7 @@ fn the_gas_singularity_is_an_error_naming_the_strut_and_a_state_taken_before_res
     assert_eq!(f.run(0.5, 1.5, 0.01), Status::Ok, "{:?}", f.take_log());
     let mut last = 0.0;
     assert_eq!(
-        unsafe { fmi2GetRealStatus(f.c, LAST_SUCCESSFUL_TIME, &mut last) },
+        common::status(unsafe { fmi2GetRealStatus(f.c(), fmi2LastSuccessfulTime, &mut last) }),
         Status::Ok
     );
     assert!((last - 1.5).abs() < 1e-9, "{last}");
@@ -705,7 +704,7 @@ fn the_gas_singularity_is_an_error_naming_the_strut_and_a_state_taken_before_res
 /// With the stops in place the same road step is survivable.
 #[test]
 fn with_its_stops_the_strut_survives_the_same_road_step() {
-    let f = Fmu::new("stops");
+    let f = HPIS.instance("stops");
     assert_eq!(f.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
     f.init();
     f.run(0.0, 0.5, 0.01);
@@ -716,89 +715,43 @@ fn with_its_stops_the_strut_survives_the_same_road_step() {
 
 // ------------------------------------------------------------------ the master's callbacks
 
-unsafe extern "C" fn calloc_(n: usize, s: usize) -> *mut c_void {
-    unsafe { libc::calloc(n, s) }
-}
-unsafe extern "C" fn free_(p: *mut c_void) {
-    unsafe { libc::free(p) }
-}
-unsafe extern "C" fn no_memory(_: usize, _: usize) -> *mut c_void {
-    std::ptr::null_mut()
-}
-
-thread_local! {
-    static MISALIGNED: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
-}
-
-/// Returns memory one byte off its alignment, and remembers it.
-unsafe extern "C" fn misaligned(n: usize, s: usize) -> *mut c_void {
-    let p = unsafe { libc::calloc(1, n * s + 16) } as *mut u8;
-    let q = unsafe { p.add(1) };
-    MISALIGNED.with(|m| m.set((q as usize, 0)));
-    q as *mut c_void
-}
-unsafe extern "C" fn free_misaligned(p: *mut c_void) {
-    MISALIGNED.with(|m| {
-        let (q, n) = m.get();
-        assert_eq!(
-            p as usize, q,
-            "freeMemory got a pointer allocateMemory never returned"
-        );
-        m.set((q, n + 1));
-    });
-    unsafe { libc::free((p as *mut u8).sub(1) as *mut c_void) }
-}
-
-fn instantiate_with(cb: &CallbackFunctions, resource: Option<&CString>) -> *mut c_void {
+fn instantiate_with(cb: &fmi2CallbackFunctions, resource: Option<&CString>) -> *mut c_void {
     let guid = CString::new(GUID).unwrap();
-    unsafe {
-        fmi2Instantiate(
-            c"cb".as_ptr(),
-            CO_SIMULATION,
-            guid.as_ptr(),
-            resource.map_or(std::ptr::null(), |r| r.as_ptr()),
-            cb,
-            0,
-            1,
-        )
-    }
-}
-
-fn callbacks(sink: &Mutex<Vec<String>>) -> CallbackFunctions {
-    CallbackFunctions {
-        logger: Some(common::logger()),
-        allocate_memory: Some(calloc_),
-        free_memory: Some(free_),
-        step_finished: None,
-        component_environment: sink as *const _ as *mut c_void,
-    }
+    HPIS.instantiate_raw(
+        Some(c"cb"),
+        Some(&guid),
+        resource.map(CString::as_c_str),
+        Some(cb),
+        false,
+        true,
+    )
 }
 
 #[test]
 fn allocate_memory_returning_null_or_misaligned_memory_is_refused_cleanly() {
-    let sink = Mutex::new(Vec::new());
-    let cb = CallbackFunctions {
-        allocate_memory: Some(no_memory),
-        ..callbacks(&sink)
+    let sink = Sink::new();
+    let cb = fmi2CallbackFunctions {
+        allocateMemory: Some(alloc::null),
+        ..sink.callbacks()
     };
     assert!(instantiate_with(&cb, None).is_null());
-    let l = sink.lock().unwrap().join("\n");
+    let l = sink.log().join("\n");
     assert!(
         l.contains("fmi2Instantiate") && l.contains("allocateMemory") && l.contains("NULL"),
         "{l}"
     );
 
-    let sink = Mutex::new(Vec::new());
-    let cb = CallbackFunctions {
-        allocate_memory: Some(misaligned),
-        free_memory: Some(free_misaligned),
-        ..callbacks(&sink)
+    let sink = Sink::new();
+    let cb = fmi2CallbackFunctions {
+        allocateMemory: Some(alloc::misaligned),
+        freeMemory: Some(alloc::free_misaligned),
+        ..sink.callbacks()
     };
     assert!(instantiate_with(&cb, None).is_null());
-    let l = sink.lock().unwrap().join("\n");
+    let l = sink.log().join("\n");
     assert!(l.contains("not aligned"), "{l}");
     assert_eq!(
-        MISALIGNED.with(|m| m.get().1),
+        alloc::misaligned_frees(),
         1,
         "the misaligned block was not given back"
     );
@@ -806,22 +759,22 @@ fn allocate_memory_returning_null_or_misaligned_memory_is_refused_cleanly() {
     for (what, cb) in [
         (
             "allocateMemory",
-            CallbackFunctions {
-                allocate_memory: None,
-                ..callbacks(&sink)
+            fmi2CallbackFunctions {
+                allocateMemory: None,
+                ..sink.callbacks()
             },
         ),
         (
             "freeMemory",
-            CallbackFunctions {
-                free_memory: None,
-                ..callbacks(&sink)
+            fmi2CallbackFunctions {
+                freeMemory: None,
+                ..sink.callbacks()
             },
         ),
     ] {
-        sink.lock().unwrap().clear();
+        sink.clear();
         assert!(instantiate_with(&cb, None).is_null(), "{what} NULL");
-        let l = sink.lock().unwrap().join("\n");
+        let l = sink.log().join("\n");
         assert!(
             l.contains("allocateMemory and freeMemory are required"),
             "{what}: {l}"
@@ -832,60 +785,69 @@ fn allocate_memory_returning_null_or_misaligned_memory_is_refused_cleanly() {
 /// No logger: everything works, errors are refused silently, and the instance recovers.
 #[test]
 fn a_null_logger_changes_nothing_but_the_silence() {
-    let sink = Mutex::new(Vec::new());
-    let cb = CallbackFunctions {
+    let sink = Sink::new();
+    let cb = fmi2CallbackFunctions {
         logger: None,
-        component_environment: std::ptr::null_mut(),
-        ..callbacks(&sink)
+        componentEnvironment: std::ptr::null_mut(),
+        ..sink.callbacks()
     };
     let c = instantiate_with(&cb, None);
     assert!(!c.is_null());
     let cats = [c"logCalls".as_ptr(), c"logEvents".as_ptr()];
     assert_eq!(
-        unsafe { fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()) },
+        status(unsafe { fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()) }),
         Status::Ok
     );
     assert_eq!(
-        fmi2DoStep(c, 0.0, 0.1, 1),
+        status(unsafe { fmi2DoStep(c, 0.0, 0.1, 1) }),
         Status::Error,
         "illegal in Instantiated"
     );
-    assert_eq!(fmi2Reset(c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Reset(c) }), Status::Ok);
     let m3 = [vr::M3];
     assert_eq!(
-        unsafe { fmi2SetReal(c, m3.as_ptr(), 1, [-1.0].as_ptr()) },
+        status(unsafe { fmi2SetReal(c, m3.as_ptr(), 1, [-1.0].as_ptr()) }),
         Status::Error
     );
-    assert_eq!(fmi2Reset(c), Status::Ok);
-    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
-    assert_eq!(fmi2EnterInitializationMode(c), Status::Ok);
-    assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
+    assert_eq!(status(unsafe { fmi2Reset(c) }), Status::Ok);
+    assert_eq!(
+        status(unsafe { fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) }),
+        Status::Ok
+    );
+    assert_eq!(
+        status(unsafe { fmi2EnterInitializationMode(c) }),
+        Status::Ok
+    );
+    assert_eq!(status(unsafe { fmi2ExitInitializationMode(c) }), Status::Ok);
     let mut t = 0.0;
     for _ in 0..30 {
-        assert_eq!(fmi2DoStep(c, t, 0.1, 1), Status::Ok);
+        assert_eq!(status(unsafe { fmi2DoStep(c, t, 0.1, 1) }), Status::Ok);
         t += 0.1;
     }
-    let mut s: FmuStatePtr = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut s) }, Status::Ok);
-    assert_eq!(fmi2DoStep(c, 99.0, 0.1, 1), Status::Error);
-    assert_eq!(fmi2SetFMUstate(c, s), Status::Ok);
-    assert_eq!(fmi2DoStep(c, t, 0.1, 1), Status::Ok);
+    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(status(unsafe { fmi2GetFMUstate(c, &mut s) }), Status::Ok);
+    assert_eq!(
+        status(unsafe { fmi2DoStep(c, 99.0, 0.1, 1) }),
+        Status::Error
+    );
+    assert_eq!(status(unsafe { fmi2SetFMUstate(c, s) }), Status::Ok);
+    assert_eq!(status(unsafe { fmi2DoStep(c, t, 0.1, 1) }), Status::Ok);
     let out = outputs();
     let mut y = vec![f64::NAN; out.len()];
     assert_eq!(
-        unsafe { fmi2GetReal(c, out.as_ptr(), out.len(), y.as_mut_ptr()) },
+        status(unsafe { fmi2GetReal(c, out.as_ptr(), out.len(), y.as_mut_ptr()) }),
         Status::Ok
     );
     assert!(y.iter().all(|y| y.is_finite()));
     unsafe { fmi2FreeInstance(c) };
-    assert!(sink.lock().unwrap().is_empty());
+    assert!(sink.is_empty());
 }
 
 /// libcosim passes a NULL resource location, fmpy a file:// URI; the FMU needs no resources.
 #[test]
 fn a_null_or_meaningless_resource_location_is_fine() {
-    let sink = Mutex::new(Vec::new());
-    let cb = callbacks(&sink);
+    let sink = Sink::new();
+    let cb = sink.callbacks();
     for r in [
         None,
         Some(CString::new("").unwrap()),
@@ -893,11 +855,17 @@ fn a_null_or_meaningless_resource_location_is_fine() {
         Some(CString::new("not a URI at all %s %n").unwrap()),
     ] {
         let c = instantiate_with(&cb, r.as_ref());
-        assert!(!c.is_null(), "{r:?}: {:?}", sink.lock().unwrap());
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
-        assert_eq!(fmi2EnterInitializationMode(c), Status::Ok);
-        assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
-        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), Status::Ok);
+        assert!(!c.is_null(), "{r:?}: {:?}", sink.log());
+        assert_eq!(
+            status(unsafe { fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) }),
+            Status::Ok
+        );
+        assert_eq!(
+            status(unsafe { fmi2EnterInitializationMode(c) }),
+            Status::Ok
+        );
+        assert_eq!(status(unsafe { fmi2ExitInitializationMode(c) }), Status::Ok);
+        assert_eq!(status(unsafe { fmi2DoStep(c, 0.0, 0.1, 1) }), Status::Ok);
         unsafe { fmi2FreeInstance(c) };
     }
 }
@@ -907,7 +875,7 @@ fn a_null_or_meaningless_resource_location_is_fine() {
 #[test]
 fn steps_of_1e_12_and_1e3_seconds() {
     // 1e-12 s: accepted; a thousand of them, then the run goes on and agrees with a plain run.
-    let f = Fmu::new("tiny");
+    let f = HPIS.instance("tiny");
     f.init();
     let mut t = 0.0;
     for _ in 0..1000 {
@@ -917,20 +885,20 @@ fn steps_of_1e_12_and_1e3_seconds() {
     let y = f.get_real(&outputs()).unwrap();
     assert!(y.iter().all(|y| y.is_finite()));
     assert_eq!(f.step(t, 3.0 - t), Status::Ok);
-    let plain = Fmu::new("plain");
+    let plain = HPIS.instance("plain");
     plain.init();
     assert_eq!(plain.step(0.0, 3.0), Status::Ok);
-    let (a, b) = (f.rms(), plain.rms());
+    let (a, b) = (rms(&f), rms(&plain));
     assert!(common::max_rel(&a, &b) < 1e-6, "{a:?} vs {b:?}");
 
     // 1e3 s in one call: accepted, the same as a thousand 1 s steps.
-    let big = Fmu::new("big");
+    let big = HPIS.instance("big");
     big.init();
     assert_eq!(big.step(0.0, 1e3), Status::Ok, "{:?}", big.take_log());
-    let many = Fmu::new("many");
+    let many = HPIS.instance("many");
     many.init();
     assert_eq!(many.run(0.0, 1e3, 1.0), Status::Ok);
-    let (a, b) = (big.rms(), many.rms());
+    let (a, b) = (rms(&big), rms(&many));
     assert!(common::max_rel(&a, &b) < 1e-9, "{a:?} vs {b:?}");
     let y = big.get_real(&outputs()).unwrap();
     assert!(y.iter().all(|y| y.is_finite()));
@@ -952,7 +920,7 @@ fn absurd_step_sizes_and_communication_points_have_their_documented_errors() {
         (f64::INFINITY, 0.01, "currentCommunicationPoint = inf"),
     ];
     for &(t, h, why) in cases {
-        let f = Fmu::new("absurd");
+        let f = HPIS.instance("absurd");
         f.init();
         if t == 1.0 {
             assert_eq!(f.step(0.0, 1.0), Status::Ok);
@@ -968,15 +936,15 @@ fn absurd_step_sizes_and_communication_points_have_their_documented_errors() {
             f.step(if t.is_finite() { t } else { 0.0 }, 0.01),
             Status::Error
         );
-        assert_eq!(fmi2Reset(f.c), Status::Ok);
+        assert_eq!(status(unsafe { fmi2Reset(f.c()) }), Status::Ok);
     }
     // 1e-300 at t = 0 is representable: accepted.
-    let f = Fmu::new("subnormal");
+    let f = HPIS.instance("subnormal");
     f.init();
     assert_eq!(f.step(0.0, 1e-300), Status::Ok);
     assert_eq!(f.step(1e-300, 0.01), Status::Ok);
     // Past a declared stop time.
-    let f = Fmu::new("stop");
+    let f = HPIS.instance("stop");
     f.setup(0.0, Some(1.0));
     f.enter();
     f.exit();
@@ -988,14 +956,14 @@ fn absurd_step_sizes_and_communication_points_have_their_documented_errors() {
 /// reason; the instance is then in Error and a state taken before restores it.
 #[test]
 fn a_tunable_that_destabilises_the_integrator_is_refused_while_stepping() {
-    let f = Fmu::new("tunable");
+    let f = HPIS.instance("tunable");
     f.init();
     f.run(0.0, 1.0, 0.1);
     let s = f.get_state();
     assert_eq!(f.set_real(&[vr::C1], &[1e6]), Status::Error);
     let l = f.last_log();
     assert!(l.contains("fmi2SetReal") && l.contains("dt"), "{l}");
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    assert_eq!(status(unsafe { fmi2SetFMUstate(f.c(), s) }), Status::Ok);
     assert_eq!(f.get_real(&[vr::C1]).unwrap(), vec![2930.5]);
     assert_eq!(f.run(1.0, 2.0, 0.1), Status::Ok);
 }

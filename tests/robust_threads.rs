@@ -1,102 +1,46 @@
-//! Issue 4, part 4: instances on threads give bit-identical results to the same runs done one
+//! Instances on threads give bit-identical results to the same runs done one
 //! after another: more configurations (layouts, roads, tracks, seeds, an external road with
 //! input derivatives), more threads, lockstep interleaving, FMU-state save/restore and
 //! serialization handed between threads, instances that move between threads, and instance
 //! churn (instantiate/free, calls on bogus handles) in parallel with the runs. Each instance
 //! logs every call (logCalls, logEvents) to its own sink, and no line may reach another's.
 
-use hpis::binding::{GUID, Hpis, vr};
-use hpis::fmi2::abi::*;
-use hpis::fmi2::model::Model;
-use hpis::fmi2::types::{
-    CO_SIMULATION, CallbackFunctions, Component, FmuStatePtr, LoggerFn, Status,
-};
-use hpis::fmi2::vars::{Causality, FmiType};
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
+mod common;
+
+use common::{Fmu, HPIS, Status, status};
+use fmi2_export::{Causality, FmiType, Model};
+use fmi2_test_master::Options;
+use fmi2_test_master::sys::fmi2Component;
+use hpis::fmi::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Barrier, Mutex};
+use std::sync::{Arc, Barrier};
 
 // ------------------------------------------------------------------ a logging master
 
-/// One instance's log: its name, its lines, and lines that arrived with another name.
-struct Sink {
-    name: CString,
-    lines: AtomicU64,
-    foreign: Mutex<Vec<String>>,
-}
-
-/// The variadic logger, received as a non-variadic function (see tests/common/mod.rs: every
-/// log call of this FMU passes exactly one variadic argument, which the x86-64 System V and
-/// AArch64 ABIs place where a sixth pointer argument goes).
-unsafe extern "C" fn log(
-    env: *mut c_void,
-    name: *const c_char,
-    _status: c_int,
-    _category: *const c_char,
-    format: *const c_char,
-    message: *const c_char,
-) {
-    let sink = unsafe { &*(env as *const Sink) };
-    assert_eq!(unsafe { CStr::from_ptr(format) }, c"%s");
-    let name = unsafe { CStr::from_ptr(name) };
-    sink.lines.fetch_add(1, Ordering::Relaxed);
-    if name != sink.name.as_c_str() {
-        let msg = unsafe { CStr::from_ptr(message) }.to_string_lossy();
-        sink.foreign
-            .lock()
-            .unwrap()
-            .push(format!("{}: {msg}", name.to_string_lossy()));
-    }
-}
-
-unsafe extern "C" fn calloc_(n: usize, s: usize) -> *mut c_void {
-    unsafe { libc::calloc(n, s) }
-}
-unsafe extern "C" fn free_(p: *mut c_void) {
-    unsafe { libc::free(p) }
-}
-
-/// An instance with its sink. FMI allows an instance to be called from any thread, one call at
-/// a time: `Send` so that it can move.
+/// An instance that logs every call (logCalls, logEvents) to its own sink. FMI allows an
+/// instance to be called from any thread, one call at a time, so it may move.
 struct Inst {
-    c: Component,
-    sink: Box<Sink>,
+    f: Fmu,
 }
-unsafe impl Send for Inst {}
 
 impl Inst {
     fn new(name: &str) -> Inst {
-        let sink = Box::new(Sink {
-            name: CString::new(name).unwrap(),
-            lines: AtomicU64::new(0),
-            foreign: Mutex::new(Vec::new()),
-        });
-        let cb = CallbackFunctions {
-            logger: Some(unsafe { std::mem::transmute::<*const (), LoggerFn>(log as *const ()) }),
-            allocate_memory: Some(calloc_),
-            free_memory: Some(free_),
-            step_finished: None,
-            component_environment: &*sink as *const Sink as *mut c_void,
+        let options = Options {
+            logging_on: true,
+            ..Options::default()
         };
-        let guid = CString::new(GUID).unwrap();
-        let c = unsafe {
-            fmi2Instantiate(
-                sink.name.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &cb,
-                0,
-                1,
-            )
-        };
-        assert!(!c.is_null());
-        let cats = [c"logCalls".as_ptr(), c"logEvents".as_ptr()];
+        let f = HPIS
+            .instance_with(name, GUID, options)
+            .unwrap_or_else(|log| panic!("{name} refused: {log:?}"));
         assert_eq!(
-            unsafe { fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()) },
+            f.set_debug_logging(true, &[c"logCalls", c"logEvents"]),
             Status::Ok
         );
-        Inst { c, sink }
+        Inst { f }
+    }
+
+    fn c(&self) -> fmi2Component {
+        self.f.c()
     }
 
     fn configure(&self, cfg: &Config) {
@@ -114,22 +58,13 @@ impl Inst {
             cfg.seed,
             cfg.road_source,
         ];
-        assert_eq!(
-            unsafe { fmi2SetInteger(self.c, ints.as_ptr(), 5, vals.as_ptr()) },
-            Status::Ok
-        );
+        assert_eq!(self.f.set_integer(&ints, &vals), Status::Ok);
         let reals = [vr::SPEED, vr::C1, vr::B2];
         let vals = [cfg.speed, cfg.c1, cfg.b2];
-        assert_eq!(
-            unsafe { fmi2SetReal(self.c, reals.as_ptr(), 3, vals.as_ptr()) },
-            Status::Ok
-        );
-        assert_eq!(
-            fmi2SetupExperiment(self.c, 0, 0.0, cfg.start, 0, 0.0),
-            Status::Ok
-        );
-        assert_eq!(fmi2EnterInitializationMode(self.c), Status::Ok);
-        assert_eq!(fmi2ExitInitializationMode(self.c), Status::Ok);
+        assert_eq!(self.f.set_real(&reals, &vals), Status::Ok);
+        assert_eq!(self.f.setup(cfg.start, None), Status::Ok);
+        assert_eq!(self.f.enter(), Status::Ok);
+        assert_eq!(self.f.exit(), Status::Ok);
     }
 
     /// One communication step, with the external road's input (value and slope) first.
@@ -137,91 +72,47 @@ impl Inst {
         if cfg.road_source == 2 {
             let (z, dz) = road(t);
             let r = [vr::ZR_FRONT, vr::ZR_REAR];
+            assert_eq!(self.f.set_real(&r, &[z, 0.5 * z]), Status::Ok);
             assert_eq!(
-                unsafe { fmi2SetReal(self.c, r.as_ptr(), 2, [z, 0.5 * z].as_ptr()) },
-                Status::Ok
-            );
-            assert_eq!(
-                unsafe {
-                    fmi2SetRealInputDerivatives(
-                        self.c,
-                        r.as_ptr(),
-                        2,
-                        [1, 1].as_ptr(),
-                        [dz, 0.5 * dz].as_ptr(),
-                    )
-                },
+                self.f
+                    .set_real_input_derivatives(&r, &[1, 1], &[dz, 0.5 * dz]),
                 Status::Ok
             );
         }
-        assert_eq!(fmi2DoStep(self.c, t, h, 0), Status::Ok);
+        assert_eq!(self.f.do_step(t, h, false), Status::Ok);
     }
 
     /// Every output (Real and Integer), as bits.
     fn outputs(&self) -> Vec<u64> {
         let (reals, ints) = output_vrs();
-        let mut y = vec![0.0; reals.len()];
-        assert_eq!(
-            unsafe { fmi2GetReal(self.c, reals.as_ptr(), reals.len(), y.as_mut_ptr()) },
-            Status::Ok
-        );
-        let mut k = vec![0; ints.len()];
-        assert_eq!(
-            unsafe { fmi2GetInteger(self.c, ints.as_ptr(), ints.len(), k.as_mut_ptr()) },
-            Status::Ok
-        );
+        let y = self.f.get_real(&reals).expect("fmi2GetReal");
+        let k = self.f.get_integer(&ints).expect("fmi2GetInteger");
         y.iter()
             .map(|x| x.to_bits())
             .chain(k.iter().map(|k| *k as u64))
             .collect()
     }
 
-    fn get_state(&self) -> FmuStatePtr {
-        let mut s = std::ptr::null_mut();
-        assert_eq!(unsafe { fmi2GetFMUstate(self.c, &mut s) }, Status::Ok);
-        s
-    }
-
-    fn serialize(&self, s: FmuStatePtr) -> Vec<u8> {
-        let mut n = 0;
-        assert_eq!(
-            unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut n) },
-            Status::Ok
-        );
-        let mut b = vec![0u8; n];
-        assert_eq!(
-            unsafe { fmi2SerializeFMUstate(self.c, s, b.as_mut_ptr() as *mut c_char, n) },
-            Status::Ok
-        );
-        b
-    }
-
-    fn deserialize(&self, b: &[u8]) -> FmuStatePtr {
-        let mut s = std::ptr::null_mut();
-        assert_eq!(
-            unsafe {
-                fmi2DeSerializeFMUstate(self.c, b.as_ptr() as *const c_char, b.len(), &mut s)
-            },
-            Status::Ok
-        );
-        s
-    }
-
     fn check_no_foreign_lines(&self) {
-        let f = self.sink.foreign.lock().unwrap();
+        let name = self.f.name().to_string_lossy();
+        let foreign: Vec<String> = self
+            .f
+            .sink()
+            .lines_where(|l| l.instance != name)
+            .iter()
+            .map(|l| format!("{}: {}", l.instance, l.message))
+            .collect();
         assert!(
-            f.is_empty(),
-            "{}: lines of other instances: {f:?}",
-            self.sink.name.to_string_lossy()
+            foreign.is_empty(),
+            "{name}: lines of other instances: {foreign:?}"
         );
-        assert!(self.sink.lines.load(Ordering::Relaxed) > 0);
+        assert!(!self.f.sink().is_empty());
     }
 }
 
 impl Drop for Inst {
     fn drop(&mut self) {
         self.check_no_foreign_lines();
-        unsafe { fmi2FreeInstance(self.c) };
     }
 }
 
@@ -314,13 +205,13 @@ fn run(cfg: &Config, name: &str, barrier: Option<&Barrier>) -> Run {
             b.wait();
         }
     }
-    let s = f.get_state();
-    let blob = f.serialize(s);
+    let s = f.f.get_state();
+    let blob = unsafe { f.f.serialize(s) };
     for (t, h) in steps(cfg, mid, t1) {
         f.step(cfg, t, h);
     }
     let end = f.outputs();
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    assert_eq!(unsafe { f.f.set_state(s) }, Status::Ok);
     for (t, h) in steps(cfg, mid, t1) {
         f.step(cfg, t, h);
     }
@@ -336,8 +227,8 @@ fn run(cfg: &Config, name: &str, barrier: Option<&Barrier>) -> Run {
 /// Continues a serialized state in a fresh instance (wherever it is called).
 fn resume(cfg: &Config, blob: &[u8], mid: f64, name: &str) -> Vec<u64> {
     let g = Inst::new(name);
-    let s = g.deserialize(blob);
-    assert_eq!(fmi2SetFMUstate(g.c, s), Status::Ok);
+    let s = g.f.deserialize(blob).expect("fmi2DeSerializeFMUstate");
+    assert_eq!(unsafe { g.f.set_state(s) }, Status::Ok);
     for (t, h) in steps(cfg, mid, cfg.start + SPAN) {
         g.step(cfg, t, h);
     }
@@ -476,17 +367,22 @@ fn instance_churn_in_parallel_does_not_disturb_the_runs() {
                 let mut stale = Vec::new();
                 while !stop.load(Ordering::Relaxed) {
                     let f = Inst::new(&format!("churn{w}"));
-                    let st = f.get_state();
-                    let mut st2 = st;
-                    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut st2) }, Status::Ok);
-                    stale.push(f.c);
+                    let mut st = f.f.get_state();
+                    assert_eq!(unsafe { f.f.free_state(&mut st) }, Status::Ok);
+                    stale.push(f.c());
                     drop(f);
                     for c in stale.iter().rev().take(4) {
-                        assert_eq!(fmi2DoStep(*c, 0.0, 0.01, 0), Status::Error);
-                        assert_eq!(fmi2Reset(*c), Status::Error);
+                        assert_eq!(
+                            status(unsafe { fmi2DoStep(*c, 0.0, 0.01, 0) }),
+                            Status::Error
+                        );
+                        assert_eq!(status(unsafe { fmi2Reset(*c) }), Status::Error);
                     }
                     for bogus in [0usize, 1, 0xdead_beef, usize::MAX] {
-                        assert_eq!(fmi2Terminate(bogus as Component), Status::Error);
+                        assert_eq!(
+                            status(unsafe { fmi2Terminate(bogus as fmi2Component) }),
+                            Status::Error
+                        );
                     }
                     churned.fetch_add(1, Ordering::Relaxed);
                 }

@@ -1,4 +1,4 @@
-"""The Python half of `cargo xtask bench` (issue 5): the .fmu driven by fmpy, and the
+"""The Python half of `cargo xtask bench` (BENCHMARKS.md): the .fmu driven by fmpy, and the
 independent SciPy model, timed in CPU seconds (time.process_time, best of several repetitions).
 
     python fmu-tests/bench/bench_python.py --fmu target/bench/hpis.fmu --out target/bench/python.json

@@ -1,4 +1,4 @@
-r"""Peers (issue 3): the same .fmu, the same objective and the same road, optimised by
+r"""Peers (PEERS.md): the same .fmu, the same objective and the same road, optimised by
 scipy.optimize.dual_annealing and scipy.optimize.differential_evolution through fmpy, side by
 side with our optimiser (`hpis-anneal optimize`, the Rust importer), at equal evaluation budgets.
 

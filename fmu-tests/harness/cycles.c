@@ -1,5 +1,5 @@
 /*
- * Issue 4, part 3: a C master for memory checks of the FMU's shared library.
+ * A C master for memory checks of the FMU's shared library.
  *
  *   cycles <path/to/libhpis.so> cycles [N]   N full lifecycles (default 20), for valgrind:
  *       instantiate, setup, parameters, initialize, step, read every kind of value, take an

@@ -1,4 +1,4 @@
-"""Independent Python reference of the HPIS half-car (MODEL.md), for cross-checking the FMU.
+"""Independent Python reference of the HPIS half-car (docs/MODEL.md), for cross-checking the FMU.
 
 Absolute coordinates with gravity, positive up:
     q = [z3, theta, zu1, zu2],  x = G q,  G = [[-1, a, 1, 0], [-1, -b, 0, 1]]  (compression > 0)
@@ -42,9 +42,9 @@ __all__ = [
 INDEX_NAMES = ("body_acc", "pitch_acc", "sws_front", "sws_rear", "dtl_front", "dtl_rear")
 
 DEFAULTS = dict(
-    # hydro-pneumatic strut (MODEL.md section 2)
+    # hydro-pneumatic strut (docs/MODEL.md §2)
     A1=5.8e-3, A2=13.2e-3, H0=0.237, P0=9.04e6, r=1.2, Cp=5000.0,
-    # vehicle (MODEL.md section 5)
+    # vehicle (docs/MODEL.md §5)
     m3=10689.5, J=34634.0, a=1.8, b=1.8, m1=550.0, m2=650.0,
     kt1=1.2e6, kt2=1.2e6, ct1=0.0, ct2=0.0, tyre_one_sided=True, g=9.81,
     # stroke limits (assumed)

@@ -5,15 +5,15 @@ The road is a spatial Ornstein-Uhlenbeck (OU) profile on a grid of spacing ``ds`
     sigma_z^2 = pi * n0^2 * Gd / (2 * n00),   phi = exp(-2 pi n00 ds),   sd = sigma_z sqrt(1 - phi^2)
     z_0 = sigma_z * xi_0,                     z_j = phi * z_{j-1} + sd * xi_j
 
-which is MODEL.md's time-domain, ISO-exact shaping filter ``zr' = -alpha zr + beta w``
+which is the time-domain, ISO-exact shaping filter of docs/MODEL.md §6 ``zr' = -alpha zr + beta w``
 (alpha = 2 pi n00 u, beta = sqrt(2) pi n0 sqrt(Gd u)) discretised exactly with time step
 ``ds / u``: exp(-alpha ds/u) = phi and beta^2 (1 - phi^2) / (2 alpha) = sd^2 (see
 :func:`time_domain_filter`).  Between grid points the road is linear in position, hence
 piecewise linear in time at constant speed.
 
 Normals: xoshiro256+ seeded by four successive splitmix64 outputs, uniforms (next >> 11) * 2^-53,
-Marsaglia's polar method returning u*f and caching v*f; bit-for-bit the generator of
-``/work/shared/bench/hpis_ck.c``.
+Marsaglia's polar method returning u*f and caching v*f; bit-for-bit the generator of the FMU and
+of the optional C kernel ``hpis_ck.c`` (see test_reference.py).
 """
 from __future__ import annotations
 
@@ -156,7 +156,7 @@ def ou_params(Gd: float, n0: float, n00: float, ds: float) -> tuple[float, float
 
 
 def time_domain_filter(Gd: float, n0: float, n00: float, speed: float) -> tuple[float, float]:
-    """(alpha, beta) of MODEL.md's ISO-exact shaping filter zr' = -alpha zr + beta w at speed u."""
+    """(alpha, beta) of the ISO-exact shaping filter (docs/MODEL.md §6) zr' = -alpha zr + beta w at speed u."""
     alpha = 2.0 * math.pi * n00 * speed
     beta = math.sqrt(2.0) * math.pi * n0 * math.sqrt(Gd * speed)
     return alpha, beta

@@ -17,7 +17,10 @@ from . import hpis_ref as H
 from . import lyapunov as L
 from . import road as R
 
-C_KERNEL = os.environ.get("HPIS_CK_SRC", "/work/shared/bench/hpis_ck.c")
+# The C kernel lives outside the repository: $HPIS_CK_SRC, else ../shared/bench/hpis_ck.c beside
+# the repository root. Without it the kernel checks are skipped with this reason (`pytest -ra`).
+_REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+C_KERNEL = os.environ.get("HPIS_CK_SRC") or os.path.join(_REPO, "..", "shared", "bench", "hpis_ck.c")
 LINEAR_S1 = dict(layout="S1", Cp=0.0, c1=8000.0, c2=8000.0, b1=300.0, b2=300.0, road_class="A",
                  rear_track="independent", speed=10.0)
 
@@ -28,8 +31,9 @@ def c_kernel(tmp_path_factory):
     """Compile hpis_ck.c and run it: T = 5 s, 1 rep, seed 1, variant 0, dt0 = 0.25 ms, h = dt0."""
     if shutil.which("gcc") is None:
         pytest.skip("gcc not found: cannot build the C kernel hpis_ck.c for the bit-for-bit road check")
-    if not os.path.exists(C_KERNEL):
-        pytest.skip(f"C kernel source {C_KERNEL} not found")
+    if not os.path.isfile(C_KERNEL):
+        pytest.skip(f"no C kernel at {os.path.normpath(C_KERNEL)} (set HPIS_CK_SRC): "
+                    "the bit-for-bit checks against it are left out")
     d = tmp_path_factory.mktemp("hpis_ck")
     exe, dump = str(d / "hpis_ck"), str(d / "xi.bin")
     subprocess.run(["gcc", "-O2", "-o", exe, C_KERNEL, "-lm"], check=True, capture_output=True)
@@ -173,7 +177,7 @@ def test_static_equilibrium():
     eq = H.static_equilibrium(P, (0.013, -0.004))
     assert np.all(eq["residual"] < 1e-10)
     np.testing.assert_allclose(eq["Ft"], P.W, rtol=1e-12)
-    # default m3 = 10689.5 ~ 2 A1 P0 / g: x_static ~ 0 and k(0) = 116 650 N/m (MODEL.md)
+    # default m3 = 10689.5 ~ 2 A1 P0 / g: x_static ~ 0 and k(0) = 116 650 N/m (docs/MODEL.md §2.1)
     assert np.all(np.abs(eq["x"]) < 1e-6)
     np.testing.assert_allclose(eq["k"], 116650.0, rtol=1e-4)
     # x_static does not depend on the road heights (statically determinate)
@@ -288,7 +292,7 @@ def test_tyre_lift_off_is_one_sided():
     assert np.max(s[4]) <= W[0] * (1 + 1e-12) and np.max(s[5]) <= W[1] * (1 + 1e-12)
 
 
-def test_linear_modes_match_model_md():
+def test_linear_modes_match_the_specification():
     m = H.linear_modes(dict(layout="S0"))
     f = dict(zip(m["dominant"], m["freqs_hz"]))
     assert set(f) == {"heave", "pitch", "front wheel hop", "rear wheel hop"}

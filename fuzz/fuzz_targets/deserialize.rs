@@ -9,8 +9,8 @@
 
 mod master;
 
-use hpis::fmi2::abi::*;
-use hpis::fmi2::types::Status;
+use fmi2_test_master::Status;
+use hpis::fmi::*;
 use libfuzzer_sys::fuzz_target;
 use master::*;
 
@@ -21,16 +21,18 @@ fuzz_target!(|data: &[u8]| {
     } else {
         rest.to_vec()
     };
-    if !known_bugs() && overflowing_length(&bytes) {
-        return;
-    }
     let f = Inst::new();
     let Some(s) = f.deserialize(&bytes) else {
         return;
     };
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok, "{:?}", f.take());
+    assert_eq!(
+        status(unsafe { fmi2SetFMUstate(f.c, s) }),
+        Status::Ok,
+        "{:?}",
+        f.take()
+    );
     f.read(&real_parameters());
-    assert_eq!(fmi2SetFMUstate(f.c, s), Status::Ok);
+    assert_eq!(status(unsafe { fmi2SetFMUstate(f.c, s) }), Status::Ok);
     let again = f.serialize(s).expect("an accepted state serializes");
     let g = Inst::new();
     assert!(

@@ -2,16 +2,14 @@
 //! references, values, step sizes, communication points, FMU-state slots, bogus handles).
 //! Asserted: never a panic or fmi2Fatal; every fmi2Error comes with a reason naming the
 //! function; values read with fmi2OK are finite; calls on freed or bogus handles are refused.
-//! Extreme values of the parameters that feed the stability check are left out (BUG-1) unless
-//! HPIS_FUZZ_KNOWN_BUGS=1.
 #![no_main]
 
 mod master;
 
-use hpis::binding::{Hpis, vr};
-use hpis::fmi2::abi::*;
-use hpis::fmi2::model::Model;
-use hpis::fmi2::types::{Component, FmuStatePtr, LAST_SUCCESSFUL_TIME, Status, TERMINATED};
+use fmi2_export::Model;
+use fmi2_test_master::Status;
+use fmi2_test_master::sys::{fmi2LastSuccessfulTime, fmi2Terminated};
+use hpis::fmi::*;
 use libfuzzer_sys::fuzz_target;
 use master::*;
 use std::ffi::c_char;
@@ -48,25 +46,6 @@ const STEPS: [f64; 12] = [
     1e300,
     1e-300,
 ];
-const STABILITY: [u32; 16] = [
-    vr::B1,
-    vr::B2,
-    vr::C1,
-    vr::C2,
-    vr::M3,
-    vr::J,
-    vr::A,
-    vr::B,
-    vr::M1,
-    vr::M2,
-    vr::KT1,
-    vr::KT2,
-    vr::CT1,
-    vr::CT2,
-    vr::K_STOP,
-    vr::C_STOP,
-];
-
 struct Bytes<'a>(&'a [u8]);
 impl Bytes<'_> {
     fn next(&mut self) -> Option<u8> {
@@ -87,16 +66,16 @@ fuzz_target!(|data: &[u8]| {
     let mut b = Bytes(data);
     let mut f = Inst::new();
     let mut time = 0.0;
-    let mut states: Vec<FmuStatePtr> = Vec::new();
+    let mut states: Vec<fmi2FMUstate> = Vec::new();
     let mut blobs: Vec<Vec<u8>> = Vec::new();
-    let mut freed: Vec<Component> = Vec::new();
+    let mut freed: Vec<fmi2Component> = Vec::new();
     while let Some(op) = b.next() {
         match op % 20 {
             0 => {
                 let start = [0.0, 1.5, -2.0, f64::NAN][b.next().unwrap_or(0) as usize % 4];
                 if f.expect(
                     "fmi2SetupExperiment",
-                    fmi2SetupExperiment(f.c, 0, 0.0, start, 0, 0.0),
+                    status(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, start, 0, 0.0) }),
                 ) {
                     time = start;
                 }
@@ -104,17 +83,17 @@ fuzz_target!(|data: &[u8]| {
             1 => {
                 f.expect(
                     "fmi2EnterInitializationMode",
-                    fmi2EnterInitializationMode(f.c),
+                    status(unsafe { fmi2EnterInitializationMode(f.c) }),
                 );
             }
             2 => {
                 f.expect(
                     "fmi2ExitInitializationMode",
-                    fmi2ExitInitializationMode(f.c),
+                    status(unsafe { fmi2ExitInitializationMode(f.c) }),
                 );
             }
             3 => {
-                if f.expect("fmi2Reset", fmi2Reset(f.c)) {
+                if f.expect("fmi2Reset", status(unsafe { fmi2Reset(f.c) })) {
                     time = 0.0;
                 }
             }
@@ -125,7 +104,7 @@ fuzz_target!(|data: &[u8]| {
                 } else {
                     time
                 };
-                if f.expect("fmi2DoStep", fmi2DoStep(f.c, t, h, 0)) {
+                if f.expect("fmi2DoStep", status(unsafe { fmi2DoStep(f.c, t, h, 0) })) {
                     time = t + h;
                 }
             }
@@ -139,27 +118,26 @@ fuzz_target!(|data: &[u8]| {
             8 | 9 => {
                 let r = b.vr();
                 let x = REALS[b.next().unwrap_or(0) as usize % REALS.len()];
-                let extreme = x != 0.0 && !(1e-3..=1e6).contains(&x.abs());
-                if STABILITY.contains(&r) && extreme && !known_bugs() {
-                    continue;
-                }
-                f.expect("fmi2SetReal", unsafe {
-                    fmi2SetReal(f.c, [r].as_ptr(), 1, [x].as_ptr())
-                });
+                f.expect(
+                    "fmi2SetReal",
+                    status(unsafe { fmi2SetReal(f.c, [r].as_ptr(), 1, [x].as_ptr()) }),
+                );
             }
             10 => {
                 let r = b.vr();
                 let x = [0, 1, 2, 3, -1, 9, 64, i32::MAX][b.next().unwrap_or(0) as usize % 8];
-                f.expect("fmi2SetInteger", unsafe {
-                    fmi2SetInteger(f.c, [r].as_ptr(), 1, [x].as_ptr())
-                });
+                f.expect(
+                    "fmi2SetInteger",
+                    status(unsafe { fmi2SetInteger(f.c, [r].as_ptr(), 1, [x].as_ptr()) }),
+                );
             }
             11 => {
                 let r = b.vr();
                 let x = [0, 1, 2][b.next().unwrap_or(0) as usize % 3];
-                f.expect("fmi2SetBoolean", unsafe {
-                    fmi2SetBoolean(f.c, [r].as_ptr(), 1, [x].as_ptr())
-                });
+                f.expect(
+                    "fmi2SetBoolean",
+                    status(unsafe { fmi2SetBoolean(f.c, [r].as_ptr(), 1, [x].as_ptr()) }),
+                );
             }
             12 => {
                 if let Some(s) = f.get_state() {
@@ -170,15 +148,21 @@ fuzz_target!(|data: &[u8]| {
                 let k = b.next().unwrap_or(0) as usize;
                 let s = match states.get(k % states.len().max(1)) {
                     Some(s) if !k.is_multiple_of(7) => *s,
-                    _ => 0xdead_beef as FmuStatePtr,
+                    _ => 0xdead_beef as fmi2FMUstate,
                 };
-                f.expect("fmi2SetFMUstate", fmi2SetFMUstate(f.c, s));
+                f.expect(
+                    "fmi2SetFMUstate",
+                    status(unsafe { fmi2SetFMUstate(f.c, s) }),
+                );
             }
             14 => {
                 let k = b.next().unwrap_or(0) as usize;
                 if !states.is_empty() {
                     let mut s = states.swap_remove(k % states.len());
-                    f.expect("fmi2FreeFMUstate", unsafe { fmi2FreeFMUstate(f.c, &mut s) });
+                    f.expect(
+                        "fmi2FreeFMUstate",
+                        status(unsafe { fmi2FreeFMUstate(f.c, &mut s) }),
+                    );
                 }
             }
             15 => {
@@ -205,20 +189,20 @@ fuzz_target!(|data: &[u8]| {
             17 => {
                 let kind = b.next().unwrap_or(0) as i32 % 5;
                 let (mut x, mut y) = (f64::NAN, 7);
-                let s = unsafe { fmi2GetRealStatus(f.c, kind, &mut x) };
+                let s = status(unsafe { fmi2GetRealStatus(f.c, kind, &mut x) });
                 if f.expect("fmi2GetRealStatus", s) {
                     assert!(x.is_finite());
                 }
-                let s = unsafe { fmi2GetBooleanStatus(f.c, TERMINATED, &mut y) };
+                let s = status(unsafe { fmi2GetBooleanStatus(f.c, fmi2Terminated, &mut y) });
                 f.expect("fmi2GetBooleanStatus", s);
-                let _ = LAST_SUCCESSFUL_TIME;
+                let _ = fmi2LastSuccessfulTime;
             }
             18 => {
                 let x = REALS[b.next().unwrap_or(0) as usize % REALS.len()];
                 let r = [vr::ZR_FRONT];
-                let s = unsafe {
+                let s = status(unsafe {
                     fmi2SetRealInputDerivatives(f.c, r.as_ptr(), 1, [1].as_ptr(), [x].as_ptr())
-                };
+                });
                 f.expect("fmi2SetRealInputDerivatives", s);
             }
             _ => {
@@ -228,9 +212,15 @@ fuzz_target!(|data: &[u8]| {
                 states.clear();
                 time = 0.0;
                 for c in &freed {
-                    assert_eq!(fmi2DoStep(*c, 0.0, 0.01, 0), Status::Error);
+                    assert_eq!(
+                        status(unsafe { fmi2DoStep(*c, 0.0, 0.01, 0) }),
+                        Status::Error
+                    );
                     let mut s = std::ptr::null_mut();
-                    assert_eq!(unsafe { fmi2GetFMUstate(*c, &mut s) }, Status::Error);
+                    assert_eq!(
+                        status(unsafe { fmi2GetFMUstate(*c, &mut s) }),
+                        Status::Error
+                    );
                     assert!(s.is_null());
                 }
                 let _ = std::ptr::null::<c_char>();

@@ -1,7 +1,8 @@
 //! Rust generated from the table:
 //! - `model_types.rs`: the model's plain-data structs (`Params`, `Inputs`, `Outputs`, `Statics`)
 //!   with their defaults and the enumerations. Pure data: no FMI in it.
-//! - `binding.rs`: the FMI variable table and the value-reference dispatch onto those structs.
+//! - `binding.rs`: the FMI variable table (`fmi2_export::VarInfo` rows) and the value-reference
+//!   dispatch onto those structs, included by `src/fmi/mod.rs`.
 
 use crate::table::{Start, Table, Var, real_text, variant_name};
 use std::fmt::Write;

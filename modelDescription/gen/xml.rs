@@ -41,7 +41,8 @@ pub fn model_description(t: &Table, guid: &str) -> String {
     attr(&mut x, "numberOfEventIndicators", "0");
     x += ">\n";
 
-    // What the binary really does: see src/fmi2/ (state machine, FMU state, input derivatives).
+    // What the binary really does: see crates/fmi2-export/ (state machine, FMU state) and
+    // src/fmi/ (input derivatives).
     x += "  <CoSimulation";
     for (k, v) in [
         ("modelIdentifier", m.identifier.as_str()),

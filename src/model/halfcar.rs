@@ -1,4 +1,4 @@
-//! The 4-DOF half-car (MODEL.md sections 1, 3, 4): equations of motion for the layouts S0, S1,
+//! The 4-DOF half-car (docs/MODEL.md §1, §3, §4): equations of motion for the layouts S0, S1,
 //! S2, the static equilibrium, and the linearisation used to check the integrator's stability.
 //!
 //! Coordinates are absolute, with gravity: `q = 0` has every strut at `x = 0` and every tyre

@@ -1,9 +1,10 @@
 //! The physics of the HPIS half-car: pure, safe Rust that knows nothing of FMI.
-//! MODEL.md is its specification; the comments cite its sections.
+//! docs/MODEL.md is its specification; the comments cite its sections.
+
+#![forbid(unsafe_code)]
 
 pub mod error;
 pub mod halfcar;
 pub mod road;
-pub mod road_cache;
 pub mod strut;
 pub mod types;

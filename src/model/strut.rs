@@ -1,4 +1,4 @@
-//! The hydro-pneumatic strut (MODEL.md section 2): polytropic gas spring, turbulent-orifice
+//! The hydro-pneumatic strut (docs/MODEL.md §2): polytropic gas spring, turbulent-orifice
 //! damping and the jounce/rebound stops. Forces are compressive-positive, `x` is compression.
 
 /// Cells of the power table over the gas volume ratios a strut sees between its stops.
@@ -132,7 +132,7 @@ impl Strut {
 }
 
 /// `Cp` of `n` identical parallel orifices by the paper's Eqs. 8-13 (turbulent flow, Blasius
-/// friction factor), as MODEL.md restates them:
+/// friction factor), as docs/MODEL.md §2.2 states them:
 /// `Cp = 0.1582*rho*nu^0.25*A1^2.75 * [n*(D^1.25*A^1.75/L)^(1/1.75)]^(-1.75)`, `A = pi*D^2/4`.
 pub fn orifice_cp(rho: f64, nu: f64, a1: f64, n: u32, d: f64, l: f64) -> f64 {
     let area = std::f64::consts::PI * d * d / 4.0;
@@ -160,7 +160,7 @@ mod tests {
     }
 
     #[test]
-    fn derived_constants_match_model_md() {
+    fn derived_constants_match_the_specification() {
         let s = table1();
         assert!((s.f0 - 52_432.0).abs() < 1.0);
         // k(0) = 116 650 N/m and the singularity at x* = H0/kappa = 0.5394 m.
@@ -247,8 +247,9 @@ mod tests {
     }
 
     #[test]
-    fn orifice_geometry_reproduces_model_md_examples() {
-        // MODEL.md: 4 orifices of L = 10 mm give Cp ~ 5.7e4 (D 2.0 mm), 3.6e4 (2.2 mm), 8.3e3 (3.0 mm).
+    fn orifice_geometry_reproduces_the_specified_examples() {
+        // docs/MODEL.md §2.2: 4 orifices of L = 10 mm give Cp ~ 5.7e4 (D 2.0 mm), 3.6e4
+        // (2.2 mm), 8.3e3 (3.0 mm).
         for (d, expect) in [(2.0e-3, 5.7e4), (2.2e-3, 3.6e4), (3.0e-3, 8.3e3)] {
             let cp = orifice_cp(850.0, 2e-5, 5.8e-3, 4, d, 0.01);
             assert!((cp / expect - 1.0).abs() < 0.03, "D = {d}: {cp}");

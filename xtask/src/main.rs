@@ -1,42 +1,68 @@
-//! Project tasks (the `cargo xtask` pattern): `cargo xtask <task>`.
-//!
-//! - `fmu`: build the FMU in release mode and bundle `target/fmu/hpis.fmu`.
-//! - `test`: every test: `cargo test`, then the `.fmu` and the pytest suites of `fmu-tests/`
-//!   in a Python virtual environment this task creates under `target/`.
-//! - `robust`: the robustness checks that are not `cargo test` (valgrind, RSS, fuzzing,
-//!   AddressSanitizer; ROBUSTNESS.md). `test` runs them too.
-//! - `bench`: the benchmarks of BENCHMARKS.md (not part of `test`: speed is measured here).
-//! - `readme`: refresh the README's variable table from the variable table.
-//! - `study`: the paper's optimisation study (see `study.rs`).
+//! Project tasks (the `cargo xtask` pattern): `cargo xtask TASK`; `cargo xtask --help` lists
+//! them and `cargo xtask TASK --help` their options.
 
 mod bench;
 mod fmu;
+mod golden;
+mod paper;
 mod python;
 mod robust;
-mod study;
 
 use std::process::ExitCode;
 
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    bin_name = "cargo xtask",
+    about = "The project's tasks."
+)]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// The paper's optimisation study: S1 and S2 against S0 for every preset (STUDY.md).
+    Study(paper::StudyArgs),
+    /// Every test: `cargo test`, the `.fmu` and pytest suites of fmu-tests/, then `robust`.
+    Test {
+        /// Passed on to pytest (e.g. `-k reference`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        pytest_args: Vec<String>,
+    },
+    /// Build the FMU in release mode and bundle target/fmu/hpis.fmu.
+    Fmu,
+    /// The robustness checks that are not `cargo test` (ROBUSTNESS.md).
+    Robust,
+    /// The benchmarks of BENCHMARKS.md (speed is measured here, not in `test`).
+    Bench(bench::BenchArgs),
+    /// Fit the `paper` preset: the vehicle the paper omits, to Table 3's S0 row.
+    Calibrate(paper::CalibrateArgs),
+    /// Measure how run length and settling time spread the study's objective.
+    StudyEvidence(paper::EvidenceArgs),
+    /// Regenerate the golden result fmu-tests/golden/hpis_ref.csv from the built FMU.
+    Golden,
+    /// Refresh the README's variable table from the variable table.
+    Readme,
+    /// Fail if the README's variable table is not the variable table's.
+    CheckReadme,
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("fmu") => fmu::build().map(|p| println!("{}", p.display())),
-        Some("test") => test(&args[1..]),
-        Some("readme") => fmu::readme(false),
-        Some("check-readme") => fmu::readme(true),
-        Some("robust") => robust::run(),
-        Some("bench") => bench::run(&args[1..]),
-        Some("study") => study::run(&args[1..]),
-        Some("calibrate") => study::calibrate(&args[1..]),
-        Some("study-evidence") => study::evidence(&args[1..]),
-        _ => {
-            eprintln!(
-                "usage: cargo xtask <study [options] | test [pytest args] | fmu | robust | \
-                 bench [options] | calibrate [options] | study-evidence [options] | readme | \
-                 check-readme>"
-            );
-            return ExitCode::from(2);
-        }
+    let result = match Cli::parse().task {
+        Task::Study(a) => paper::run(&a),
+        Task::Test { pytest_args } => test(&pytest_args),
+        Task::Fmu => fmu::build().map(|p| println!("{}", p.display())),
+        Task::Robust => robust::run(),
+        Task::Bench(a) => bench::run(&a),
+        Task::Calibrate(a) => paper::calibrate(&a),
+        Task::StudyEvidence(a) => paper::evidence(&a),
+        Task::Golden => golden::run(),
+        Task::Readme => fmu::readme(false),
+        Task::CheckReadme => fmu::readme(true),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -86,4 +112,40 @@ fn test(pytest_args: &[String]) -> Result<(), String> {
         .args(pytest_args);
     run(&mut cmd)?;
     robust::run()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn every_task_and_option_has_a_description() {
+        let cli = Cli::command();
+        cli.clone().debug_assert();
+        for task in cli.get_subcommands() {
+            assert!(
+                task.get_about().is_some(),
+                "task {} has no help",
+                task.get_name()
+            );
+            for arg in task.get_arguments() {
+                assert!(
+                    arg.get_help().is_some(),
+                    "{} {} has no help",
+                    task.get_name(),
+                    arg.get_id()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn pytest_arguments_pass_through() {
+        let cli = Cli::try_parse_from(["xtask", "test", "-k", "reference", "-x"]).unwrap();
+        let Task::Test { pytest_args } = cli.task else {
+            panic!("not the test task");
+        };
+        assert_eq!(pytest_args, ["-k", "reference", "-x"]);
+    }
 }

@@ -1,4 +1,4 @@
-//! The robustness checks that are not `cargo test` (issue 4; ROBUSTNESS.md):
+//! The robustness checks that are not `cargo test` (ROBUSTNESS.md):
 //!
 //! 1. valgrind memcheck over instantiate–simulate–serialize–restore–reset–free lifecycles
 //!    driven by the C harness `fmu-tests/harness/cycles.c` (dlopen of the release library);

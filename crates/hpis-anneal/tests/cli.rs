@@ -1,6 +1,8 @@
 //! The `hpis-anneal` command on the oscillator fixture: bit-identical
 //! results for 1, 2 and 4 threads, and resume after `kill -9` or Ctrl-C.
 
+// The oscillator fixture, built as the importer's own tests build it.
+#[path = "../../fmi2-import/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};

@@ -1,6 +1,8 @@
 //! `hpis-anneal` refuses bad requests with exit code 2 and a message that
 //! says what is wrong (and what would be right), before simulating.
 
+// The oscillator fixture, built as the importer's own tests build it.
+#[path = "../../fmi2-import/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};

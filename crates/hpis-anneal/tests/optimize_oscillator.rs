@@ -1,6 +1,8 @@
 //! The optimiser on the oscillator fixture FMU, checked against the
 //! analytic steady-state amplitude X = A / sqrt((k - m w^2)^2 + (c w)^2).
 
+// The oscillator fixture, built as the importer's own tests build it.
+#[path = "../../fmi2-import/tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;
@@ -8,8 +10,8 @@ use std::sync::atomic::AtomicBool;
 
 use common::*;
 use hpis_anneal::anneal::AnnealConfig;
+use hpis_anneal::commands::{Hooks, OptimizeRequest, StudyOutcome, optimize};
 use hpis_anneal::objective::{ObjectiveRequest, SimTimes};
-use hpis_anneal::study::{Hooks, OptimizeRequest, StudyOutcome, optimize};
 
 fn out_dir(name: &str) -> PathBuf {
     let d = work_dir().join("studies").join(name);

@@ -1,8 +1,8 @@
-//! `hpis-bench`: the Rust half of `cargo xtask bench` (issue 5).
+//! `hpis-bench`: the Rust half of `cargo xtask bench`.
 //!
 //! It times, in CPU seconds (`clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`, best of several
 //! repetitions), the native model stepped through its Rust API (`hpis::Simulation`) and the
-//! `.fmu` driven through its C ABI by the importer (`hpis_anneal::fmi`), and writes every
+//! `.fmu` driven through its C ABI by the importer (`fmi2_import`), and writes every
 //! measurement, with its six RMS values, as JSON. `cargo xtask bench` turns that file, the C
 //! kernel's output and the Python script's into BENCHMARKS.md.
 //!
@@ -14,7 +14,7 @@
 //! ```
 //!
 //! Roads: `default` is the FMU's own (class B, 10 m/s, `road_ds` = 2.5 cm); `kernel` is the
-//! road of `shared/bench/hpis_ck.c` (`road_ds` = 2.5 mm, i.e. its 0.25 ms time grid at 10 m/s,
+//! road of the C kernel `hpis_ck.c` (`road_ds` = 2.5 mm, i.e. its 0.25 ms time grid at 10 m/s,
 //! same generator and seed) with the kernel's `m3 = 2*A1*P0/g` and `J = m3*a*b`.
 //!
 //! Road modes: `shared` (what every section but one measures) reads the road samples up to the
@@ -23,8 +23,8 @@
 //! kernel generates its road once outside its timed loop; best of several repetitions is then
 //! the warm rate. `own`: every run generates its own road (no `share_road`; no stop time).
 
+use fmi2_import::{Fmu, Instance, SimSpec, Value};
 use hpis::{Inputs, Layout, Params, Simulation};
-use hpis_anneal::fmi::{self, Fmu, Instance, SimSpec, Value};
 use serde_json::{Value as Json, json};
 use std::sync::{Arc, Barrier};
 use std::time::Instant;
@@ -240,7 +240,7 @@ fn fmu_init(
     p: &Params,
     mode: RoadMode,
     t_end: f64,
-) -> Result<(), fmi::Error> {
+) -> Result<(), fmi2_import::Error> {
     inst.set_integer(&[refs.layout], &[p.layout.value()])?;
     inst.set_real(
         &[refs.dt, refs.road_ds, refs.m3, refs.j],
@@ -253,7 +253,7 @@ fn fmu_init(
 }
 
 /// Steps from 0 to `t_end` by `comm` (the last step shorter if needed), as a master does.
-fn fmu_steps(inst: &Instance, comm: f64, t_end: f64) -> Result<u64, fmi::Error> {
+fn fmu_steps(inst: &Instance, comm: f64, t_end: f64) -> Result<u64, fmi2_import::Error> {
     let n = (t_end / comm - 1e-9).ceil().max(0.0) as u64;
     let mut t = 0.0;
     for k in 0..n {
@@ -283,7 +283,7 @@ fn fmu_once(
     t_end: f64,
 ) -> Result<(f64, Rms), String> {
     let p = params(layout, road, dt);
-    let err = |e: fmi::Error| e.to_string();
+    let err = |e: fmi2_import::Error| e.to_string();
     let c0 = process_cpu();
     let inst = fmu.instantiate("bench", false).map_err(err)?;
     fmu_init(&inst, refs, &p, mode, t_end).map_err(err)?;
@@ -316,7 +316,7 @@ fn fmu_warm_road(
     t_end: f64,
 ) -> Result<(), String> {
     let p = params(layout, road, dt);
-    let err = |e: fmi::Error| e.to_string();
+    let err = |e: fmi2_import::Error| e.to_string();
     let inst = fmu.instantiate("warm", false).map_err(err)?;
     fmu_init(&inst, refs, &p, RoadMode::Shared, t_end).map_err(err)?;
     inst.terminate().map_err(err)?;
@@ -458,7 +458,7 @@ fn progress(j: &Json) {
 
 // ------------------------------------------------------------------------------- threads
 
-/// One evaluation as the annealer's worker makes it: `fmi::run` on a reused instance
+/// One evaluation as the annealer's worker makes it: `fmi2_import::run` on a reused instance
 /// (fmi2Reset between runs), the four ISD parameters set, the six RMS values read by name.
 fn evaluation_spec(t_end: f64, k: usize) -> SimSpec {
     // Slightly different candidates, as an optimiser would send.
@@ -503,7 +503,7 @@ fn fmu_evals_on_threads(
                         if k > 0 {
                             inst.reset().map_err(|e| e.to_string())?;
                         }
-                        let r = fmi::run(&inst, &evaluation_spec(t_end, k))
+                        let r = fmi2_import::run(&inst, &evaluation_spec(t_end, k))
                             .map_err(|e| e.to_string())?;
                         std::hint::black_box(r);
                     }
@@ -544,7 +544,7 @@ fn native_evals_on_threads(threads: usize, evals: usize, t_end: f64) -> Result<T
                         let p = params(Layout::S2, Road::Default, 0.005);
                         let mut sim = Simulation::new(p, 0.0, &Inputs::default())
                             .map_err(|e| e.to_string())?;
-                        // As the .fmu's evaluations do (`fmi::run` gives the stop time).
+                        // As the .fmu's evaluations do (`fmi2_import::run` gives the stop time).
                         sim.share_road(t_end);
                         sim.advance(t_end, &mut |_| {}).map_err(|e| e.to_string())?;
                         std::hint::black_box(sim.rms().rms());
@@ -579,7 +579,7 @@ fn thread_json(
     r: &Result<ThreadRun, String>,
     others: f64,
 ) -> Json {
-    // Both kinds read the shared road: `fmi::run` gives the stop time, the native workers
+    // Both kinds read the shared road: `fmi2_import::run` gives the stop time, the native workers
     // call `share_road`.
     let mut j = json!({"kind": kind, "threads": threads, "t_end": t_end, "others": others,
                        "road_mode": RoadMode::Shared.name()});

@@ -1,6 +1,6 @@
 //! The optimiser: an "improved" simulated annealing over a box, for any
 //! objective `f(x) -> f64`. Nothing here knows about FMUs; the FMU study
-//! ([`crate::study`]) plugs in its own [`Worker`]s and an on-disk
+//! ([`crate::commands`]) plugs in its own [`Worker`]s and an on-disk
 //! [`EvaluationStore`] (the journal).
 //!
 //! # Algorithm

@@ -6,7 +6,8 @@
 //! each result is stored at its point's index, so the batch's results do
 //! not depend on the number of workers or on timing, as long as a worker's
 //! result depends only on the point (an FMU worker resets its instance
-//! between runs).
+//! between runs). [`WorkerPool::map`] runs any other jobs on the same
+//! workers the same way.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -71,7 +72,7 @@ pub struct WorkerPool<W> {
     workers: Vec<W>,
 }
 
-impl<W: Worker> WorkerPool<W> {
+impl<W> WorkerPool<W> {
     /// A pool of these workers (at least one).
     pub fn new(workers: Vec<W>) -> Result<WorkerPool<W>, WorkerFailure> {
         if workers.is_empty() {
@@ -84,6 +85,48 @@ impl<W: Worker> WorkerPool<W> {
 
     pub fn into_workers(self) -> Vec<W> {
         self.workers
+    }
+}
+
+impl<W: Send> WorkerPool<W> {
+    /// `work(worker, job)` for every job, one thread per worker: jobs are
+    /// handed out in index order to whichever worker is free, and the
+    /// results come back in job order (so they do not depend on the number
+    /// of workers as long as a result depends only on its job).
+    pub fn map<J, R, F>(&mut self, jobs: &[J], work: F) -> Vec<R>
+    where
+        J: Sync,
+        R: Send,
+        F: Fn(&mut W, &J) -> R + Sync,
+    {
+        if self.workers.len() == 1 || jobs.len() <= 1 {
+            let worker = &mut self.workers[0];
+            return jobs.iter().map(|j| work(worker, j)).collect();
+        }
+        let next = AtomicUsize::new(0);
+        let mut results: Vec<Option<R>> = (0..jobs.len()).map(|_| None).collect();
+        thread::scope(|scope| {
+            let (tx, rx) = mpsc::channel();
+            for worker in self.workers.iter_mut().take(jobs.len()) {
+                let (tx, next, work) = (tx.clone(), &next, &work);
+                scope.spawn(move || {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::SeqCst);
+                        if i >= jobs.len() || tx.send((i, work(worker, &jobs[i]))).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+            drop(tx);
+            for (i, r) in rx {
+                results[i] = Some(r);
+            }
+        });
+        results
+            .into_iter()
+            .map(|r| r.expect("every job ran: a panicking job ends the scope first"))
+            .collect()
     }
 }
 
@@ -177,5 +220,24 @@ impl<W: Worker> BatchEvaluator for WorkerPool<W> {
 
     fn workers(&self) -> usize {
         self.workers.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn map_returns_results_in_job_order_from_every_worker() {
+        for workers in [1, 3] {
+            let mut pool = WorkerPool::new(vec![0usize; workers]).unwrap();
+            let jobs: Vec<u64> = (0..20).collect();
+            let out = pool.map(&jobs, |runs: &mut usize, j: &u64| {
+                *runs += 1;
+                j * j
+            });
+            assert_eq!(out, jobs.iter().map(|j| j * j).collect::<Vec<_>>());
+            assert_eq!(pool.into_workers().iter().sum::<usize>(), 20);
+        }
     }
 }

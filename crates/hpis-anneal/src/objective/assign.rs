@@ -1,7 +1,7 @@
 //! Reading `NAME=VALUE`, `NAME=LO:HI` and `NAME=V1,V2,...` against the
 //! FMU's variables, with the checks that make them safe to apply.
 
-use crate::fmi::{Causality, Fmu, ScalarVariable, Value, Variability, VariableType};
+use fmi2_import::{Causality, Fmu, ScalarVariable, Value, Variability, VariableType};
 
 /// Split `NAME=REST`.
 pub fn split_assignment<'a>(

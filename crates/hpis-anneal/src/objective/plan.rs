@@ -2,12 +2,12 @@
 
 use std::collections::BTreeMap;
 
+use fmi2_import::{Causality, Fmu, SimResult, SimSpec, Value, VariableType};
 use serde_json::json;
 
 use super::assign::{causality_name, parse_setting, parse_tuned, value_json, variable};
 use super::terms::{Penalty, Statistic, Term, combine};
 use crate::anneal::SearchBox;
-use crate::fmi::{Causality, Fmu, SimResult, SimSpec, Value, VariableType};
 
 /// Simulation times as given (unset: the FMU's DefaultExperiment).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

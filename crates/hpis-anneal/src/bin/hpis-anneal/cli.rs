@@ -7,8 +7,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use hpis_anneal::anneal::{
     AnnealConfig, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid,
 };
+use hpis_anneal::commands::{OptimizeRequest, SimulateRequest, StudyError};
 use hpis_anneal::objective::{ObjectiveRequest, SimTimes};
-use hpis_anneal::study::{OptimizeRequest, SimulateRequest, StudyError};
 
 const EXAMPLE: &str = "\
 Example (the HPIS paper's study of the series layout S2 against S0):

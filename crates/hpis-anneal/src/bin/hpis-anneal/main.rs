@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::Parser;
 
 use cli::{Cli, Command, OptimizeArgs, SimulateArgs};
-use hpis_anneal::study::{Hooks, StudyError, format_f64, optimize, simulate};
+use hpis_anneal::commands::{Hooks, StudyError, format_f64, optimize, simulate};
 use progress::Display;
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -104,7 +104,7 @@ fn run_simulate(args: &SimulateArgs) -> ExitCode {
         Ok(values) => {
             for (name, v) in values {
                 match v {
-                    hpis_anneal::Value::Real(x) => println!("{name} = {}", format_f64(x)),
+                    fmi2_import::Value::Real(x) => println!("{name} = {}", format_f64(x)),
                     other => println!("{name} = {other}"),
                 }
             }

@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use hpis_anneal::anneal::Progress;
-use hpis_anneal::study::format_f64;
+use hpis_anneal::commands::format_f64;
 
 pub enum Display {
     Bar(ProgressBar),
