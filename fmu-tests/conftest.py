@@ -12,7 +12,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-RMS_NAMES = ["rms_body_acc", "rms_pitch_acc", "rms_sws_front", "rms_sws_rear", "rms_dtl_front", "rms_dtl_rear"]
+from hpis_names import RMS_NAMES  # noqa: E402  (re-exported for the test files)
 
 
 @pytest.fixture(scope="session")

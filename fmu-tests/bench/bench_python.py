@@ -32,10 +32,9 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))  # fmu-tests/, for `reference`
+sys.path.insert(0, os.path.dirname(HERE))  # fmu-tests/, for `reference` and `hpis_names`
 
-RMS_NAMES = ["rms_body_acc", "rms_pitch_acc", "rms_sws_front", "rms_sws_rear",
-             "rms_dtl_front", "rms_dtl_rear"]
+from hpis_names import RMS_NAMES  # noqa: E402
 LAYOUT_VALUE = {"S0": 1, "S1": 2, "S2": 3}
 DEFAULT_DT = 0.005
 

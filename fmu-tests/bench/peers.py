@@ -61,9 +61,9 @@ from fmpy.fmi2 import FMU2Slave
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.dirname(HERE))  # fmu-tests/, for `hpis_names`
 
-RMS_NAMES = ["rms_body_acc", "rms_pitch_acc", "rms_sws_front", "rms_sws_rear",
-             "rms_dtl_front", "rms_dtl_rear"]
+from hpis_names import RMS_NAMES  # noqa: E402
 PARAMS = ["b1", "b2", "c1", "c2"]
 LOWER = [0.0, 0.0, 0.0, 0.0]
 UPPER = [3000.0, 3000.0, 10000.0, 10000.0]

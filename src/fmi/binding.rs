@@ -324,6 +324,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_rms_outputs_are_the_tables_rms_outputs_in_index_order() {
+        let table: Vec<&str> = Hpis::variables()
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.name.starts_with("rms_"))
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(table, crate::fmi::RMS_OUTPUTS);
+        let vrs = crate::fmi::RMS_OUTPUTS
+            .map(|n| Hpis::variables().iter().find(|v| v.name == n).map(|v| v.vr));
+        use crate::fmi::vr;
+        let expected = [
+            vr::RMS_BODY_ACC,
+            vr::RMS_PITCH_ACC,
+            vr::RMS_SWS_FRONT,
+            vr::RMS_SWS_REAR,
+            vr::RMS_DTL_FRONT,
+            vr::RMS_DTL_REAR,
+        ];
+        assert_eq!(vrs, expected.map(Some));
+    }
+
+    #[test]
     fn causality_picks_the_values_that_need_the_simulation() {
         // In this table they are exactly value references 100..190 (190 is a String).
         for v in Hpis::variables() {

@@ -15,4 +15,15 @@ mod generated {
 pub use binding::Hpis;
 pub use generated::{GUID, MODEL_IDENTIFIER, vr};
 
+/// The six running-RMS outputs, in the order of the native API's indices
+/// (`Simulation::rms`): body acc, pitch acc, SWS front/rear, DTL front/rear.
+pub const RMS_OUTPUTS: [&str; 6] = [
+    "rms_body_acc",
+    "rms_pitch_acc",
+    "rms_sws_front",
+    "rms_sws_rear",
+    "rms_dtl_front",
+    "rms_dtl_rear",
+];
+
 fmi2_export::export_fmi2!(Hpis);

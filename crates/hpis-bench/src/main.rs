@@ -29,14 +29,7 @@ use serde_json::{Value as Json, json};
 use std::sync::{Arc, Barrier};
 use std::time::Instant;
 
-const RMS_NAMES: [&str; 6] = [
-    "rms_body_acc",
-    "rms_pitch_acc",
-    "rms_sws_front",
-    "rms_sws_rear",
-    "rms_dtl_front",
-    "rms_dtl_rear",
-];
+use hpis::fmi::RMS_OUTPUTS as RMS_NAMES;
 
 const LAYOUTS: [Layout; 3] = [Layout::S0, Layout::S1, Layout::S2];
 
