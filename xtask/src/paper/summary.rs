@@ -64,6 +64,12 @@ fn min_of(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(f64::INFINITY, f64::min)
 }
 
+/// `lo-hi` with `digits` decimals, or one value if they print the same.
+fn span(lo: f64, hi: f64, digits: usize) -> String {
+    let (lo, hi) = (format!("{lo:.digits$}"), format!("{hi:.digits$}"));
+    if lo == hi { lo } else { format!("{lo}-{hi}") }
+}
+
 /// The largest ISD damping the box allows [N s/m].
 fn c_max() -> f64 {
     max_of(
@@ -537,7 +543,7 @@ fn damping_statement(r: &PresetResults, t: &Tables, cx: &Context) -> Option<Stri
             .filter(|c| c.layout == layout)
             .flat_map(|c| [c.x[0], c.x[1]])
             .collect();
-        format!("{:.0}-{:.0}", min_of(v.iter().copied()), max_of(v))
+        span(min_of(v.iter().copied()), max_of(v), 0)
     };
     // The corner frequency c/(2 pi b) of each S2 branch.
     let corners: Vec<f64> = r
@@ -564,11 +570,7 @@ fn damping_statement(r: &PresetResults, t: &Tables, cx: &Context) -> Option<Stri
             ("s2_b", b_range("S2")),
             (
                 "s2_corner",
-                format!(
-                    "{:.2}-{:.2}",
-                    min_of(corners.iter().copied()),
-                    max_of(corners)
-                ),
+                span(min_of(corners.iter().copied()), max_of(corners), 2),
             ),
             ("f_gap", format!("{f_gap:.1}")),
         ],
@@ -592,11 +594,7 @@ fn damping_statement(r: &PresetResults, t: &Tables, cx: &Context) -> Option<Stri
                 ("zeta_c_max", format!("{:.2}", d.zeta_c_max)),
                 (
                     "paper_c",
-                    format!(
-                        "{:.0}-{:.0}",
-                        min_of(paper_c.iter().copied()),
-                        max_of(paper_c)
-                    ),
+                    span(min_of(paper_c.iter().copied()), max_of(paper_c), 0),
                 ),
                 ("pct_ratio", format!("{ratio:.1}")),
             ],
