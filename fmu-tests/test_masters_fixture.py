@@ -7,7 +7,7 @@ rounding of t and h (see MASTERS.md): this shows that the start values (includin
 given by item name) and the inputs reach the FMU in every master. The masters then agree with
 each other to rounding (~1e-14 relative here).
 
-Run:  python -m pytest -q /work/main/fmu-tests/test_masters_fixture.py     (about 7 s)
+Run:  python -m pytest -q fmu-tests/test_masters_fixture.py   (from the repository root; about 7 s)
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Tests of the independent Python reference itself (not of the FMU).
 
-Run:  python -m pytest -q /work/main/fmu-tests/reference
+Run:  python -m pytest -q fmu-tests/reference   (from the repository root)
 """
 from __future__ import annotations
 

@@ -57,49 +57,17 @@ fn thread_cpu() -> f64 {
     clock(libc::CLOCK_THREAD_CPUTIME_ID)
 }
 
-/// Busy CPU seconds of the whole machine so far (/proc/stat), for the load of other processes.
-fn machine_busy() -> f64 {
-    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
-    let Some(line) = stat.lines().find(|l| l.starts_with("cpu ")) else {
-        return 0.0;
-    };
-    // user nice system idle iowait irq softirq steal
-    let busy: f64 = line
-        .split_whitespace()
-        .skip(1)
-        .take(8)
-        .enumerate()
-        .filter(|(i, _)| *i != 3 && *i != 4)
-        .filter_map(|(_, x)| x.parse::<f64>().ok())
-        .sum();
-    // SAFETY: sysconf has no preconditions.
-    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
-    busy / hz
-}
-
-/// Measures how many cores other processes use while `f` runs.
-struct LoadMeter {
-    busy: f64,
-    own: f64,
-    wall: Instant,
-}
+/// Measures how many cores other processes use while something runs.
+struct LoadMeter(loadmeter::Sample);
 
 impl LoadMeter {
     fn start() -> LoadMeter {
-        LoadMeter {
-            busy: machine_busy(),
-            own: process_cpu(),
-            wall: Instant::now(),
-        }
+        LoadMeter(loadmeter::Sample::now())
     }
 
     /// Cores used by other processes since `start`.
     fn others(&self) -> f64 {
-        let wall = self.wall.elapsed().as_secs_f64();
-        if wall <= 0.0 {
-            return 0.0;
-        }
-        (((machine_busy() - self.busy) - (process_cpu() - self.own)) / wall).max(0.0)
+        loadmeter::others(&self.0, &loadmeter::Sample::now())
     }
 }
 

@@ -20,7 +20,6 @@ mod build;
 mod callgrind;
 mod format;
 mod kernel;
-mod loadmeter;
 mod machine;
 mod phase;
 mod report;
@@ -33,14 +32,10 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-const RMS_LABELS: [&str; 6] = [
-    "body acc",
-    "pitch acc",
-    "SWS front",
-    "SWS rear",
-    "DTL front",
-    "DTL rear",
-];
+/// The six indices' labels, as the paper's experiment names them.
+fn rms_labels() -> [&'static str; 6] {
+    crate::paper::published::INDICES.map(|i| i.label)
+}
 const LAYOUTS: [&str; 3] = ["S0", "S1", "S2"];
 /// The accuracy the targets ask for: every RMS within 0.5 % of the fine reference.
 const ACCURACY: f64 = 0.005;

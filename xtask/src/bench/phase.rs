@@ -1,6 +1,6 @@
 //! Measuring phases: wait for a quiet machine, run a command, note what other processes used.
 
-use super::loadmeter::{Sample, others};
+use loadmeter::{Sample, others};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::{Command, Stdio};

@@ -22,7 +22,7 @@ mod history;
 mod plots;
 mod preset;
 mod progress;
-mod published;
+pub(crate) mod published;
 mod sim;
 mod summary;
 mod tables;

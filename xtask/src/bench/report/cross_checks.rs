@@ -2,7 +2,7 @@
 
 use super::super::format::{ms, pct};
 use super::super::results::{Results, max_rel};
-use super::super::{LAYOUTS, RMS_LABELS, SCIPY_T};
+use super::super::{LAYOUTS, SCIPY_T, rms_labels};
 use super::{Report, fill};
 use std::fmt::Write as _;
 
@@ -32,7 +32,7 @@ pub fn write(w: &mut String, r: &Report) {
     let _ = writeln!(
         w,
         "| layout | {} | largest |\n|---|---|---|---|---|---|---|---|",
-        RMS_LABELS.join(" | ")
+        rms_labels().join(" | ")
     );
     for l in LAYOUTS {
         let sc = res
@@ -65,7 +65,7 @@ pub fn write(w: &mut String, r: &Report) {
             let _ = writeln!(
                 w,
                 "| | {} |\n|---|---|---|---|---|---|---|",
-                RMS_LABELS.join(" | ")
+                rms_labels().join(" | ")
             );
             let _ = writeln!(w, "| kernel / FMU − 1 | {} |", per_index(&kf.rms, &ff));
         }

@@ -2,8 +2,8 @@
 //! `/proc/self/stat` (this process, its threads and its waited-for children). The machine the
 //! benchmarks run on is shared: a measurement states what else was running meanwhile.
 //!
-//! Only `std` and no other module of this crate, so that `hpis-bench` can share it. Without
-//! `/proc` every sample reads zero and the load is 0.
+//! Used by `cargo xtask bench` around each phase and by `hpis-bench` around each timed run.
+//! Without `/proc` every sample reads zero and the load is 0.
 
 use std::time::Instant;
 
