@@ -29,12 +29,15 @@ pub type Indices = [f64; 6];
 /// Running mean square of the indices: their time integral over the internal steps
 /// (docs/MODEL.md §7).
 ///
-/// Each index is `s(t) + c . zr(t)`: a part `s` that is a smooth function of the state, and
-/// its direct dependence `c` on the road (the tyre loads carry `-kt`). The trapezoid rule is
-/// unbiased for the smooth part, but the step ends sit on the road's knots, where the
-/// piecewise-linear road's variance is largest, so it would overstate the road's own
-/// contribution `c^2 int zr^2` (by ~0.3 % in the tyre loads at 5 ms). That term is replaced by
-/// its exact integral over the step.
+/// Each index is `y = s(t) + c . zr(t)`: a part `s` that is a smooth function of the state, and
+/// its direct dependence `c` on the road (the tyre loads carry `-kt`). The road is known
+/// exactly inside a step (piecewise linear, with knots inside the step), `s` only at its ends.
+/// So each step adds `trapezoid(s^2) + 2 int s_lin c.zr + int (c.zr)^2`, with `s_lin` the chord
+/// of `s` and the road integrals exact: that is `int (s_lin + c.zr)^2 + h/6 (s_b - s_a)^2`, an
+/// integral of a square plus a square, so no step can lower the running value, and the tyre
+/// loads (where `s` and `c.zr` nearly cancel) keep their accuracy at every step, not only on
+/// average. For an index with no road coupling, or a road held over the step, it is the
+/// trapezoid of `y^2`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunningRms {
     sum_sq: [f64; 6],
@@ -71,24 +74,31 @@ impl RunningRms {
         road: &RoadIntegrals,
         h: f64,
     ) {
-        // Trapezoid's view of int zr_v zr_w (ff, rr, fr) and the exact values.
-        let za = a.zr;
-        let zb = b.zr;
-        let trap = [
-            0.5 * h * (za[0] * za[0] + zb[0] * zb[0]),
-            0.5 * h * (za[1] * za[1] + zb[1] * zb[1]),
-            0.5 * h * (za[0] * za[1] + zb[0] * zb[1]),
-        ];
+        let (za, zb) = (a.zr, b.zr);
+        // Per wheel: int (1 - tau/h) zr_w and int (tau/h) zr_w, the chord's weights.
+        let inv_h = 1.0 / h;
+        let w = [0, 1].map(|v| {
+            let late = road.i[v][1] * inv_h;
+            [road.i[v][0] - late, late]
+        });
         let same_contact = a.contact == b.contact;
         let coupling = &couplings[a.contact];
         for j in 0..6 {
-            let mut acc = 0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j]);
             let [c0, c1] = coupling[j];
-            if same_contact && (c0 != 0.0 || c1 != 0.0) {
-                acc += c0 * c0 * (road.q[0] - trap[0])
-                    + c1 * c1 * (road.q[1] - trap[1])
-                    + 2.0 * c0 * c1 * (road.q[2] - trap[2]);
-            }
+            let acc = if same_contact && (c0 != 0.0 || c1 != 0.0) {
+                let sa = a.y[j] - (c0 * za[0] + c1 * za[1]);
+                let sb = b.y[j] - (c0 * zb[0] + c1 * zb[1]);
+                let cross = c0 * (sa * w[0][0] + sb * w[0][1]) + c1 * (sa * w[1][0] + sb * w[1][1]);
+                0.5 * h * (sa * sa + sb * sb)
+                    + 2.0 * cross
+                    + c0 * c0 * road.q[0]
+                    + c1 * c1 * road.q[1]
+                    + 2.0 * c0 * c1 * road.q[2]
+            } else {
+                // No road coupling, or a tyre that lost or found the road inside the step
+                // (the coupling changed): the trapezoid of y^2.
+                0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j])
+            };
             self.sum_sq[j] += acc;
         }
         self.time += h;
@@ -106,6 +116,11 @@ impl RunningRms {
     /// Accumulated time [s].
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The accumulated integrals of the squares, `rms^2 * time`.
+    pub fn integrals(&self) -> Indices {
+        self.sum_sq
     }
 }
 
@@ -585,8 +600,8 @@ impl Simulation {
         {
             return Err(bad("its step grid does not match its time"));
         }
-        // A step's mean-square estimate may be slightly negative for an index far smaller than
-        // the road terms it is made of (see RunningRms): only finiteness is required.
+        // Each step's mean-square increment is a sum of squares (see RunningRms), but it is
+        // computed from terms far larger than a small index: only finiteness is required.
         let window = (self.t - (self.t_start + self.params.t_settle)).max(0.0);
         if !(self.rms.time >= 0.0
             && self.rms.time <= window * (1.0 + 1e-9) + 1e-9
