@@ -80,6 +80,20 @@ fn sim(layout: Layout, road: Road, dt: f64) -> Simulation {
     Simulation::new(p, 0.0, &inputs).expect("valid parameters")
 }
 
+/// Sets the external road for the communication step `[t0, t0 + comm]`: held at its value at
+/// `t0`, or ramped to its value at the step's end.
+fn feed(s: &mut Simulation, road: Road, t0: f64, comm: f64) {
+    match road {
+        Road::Internal(_) => {}
+        Road::Held => s.set_road_input(external_road(t0), [0.0; 2]).unwrap(),
+        Road::Ramped => {
+            let (a, b) = (external_road(t0), external_road(t0 + comm));
+            s.set_road_input(a, [(b[0] - a[0]) / comm, (b[1] - a[1]) / comm])
+                .unwrap();
+        }
+    }
+}
+
 /// Runs to `t_end` in communication steps of `comm`, calling `at(t, sim)` at each point.
 fn run(
     layout: Layout,
@@ -93,15 +107,7 @@ fn run(
     let n = (t_end / comm).round() as usize;
     for k in 0..n {
         let (t0, t1) = (k as f64 * comm, (k + 1) as f64 * comm);
-        match road {
-            Road::Internal(_) => {}
-            Road::Held => s.set_road_input(external_road(t0), [0.0; 2]).unwrap(),
-            Road::Ramped => {
-                let (a, b) = (external_road(t0), external_road(t1));
-                let slope = [(b[0] - a[0]) / comm, (b[1] - a[1]) / comm];
-                s.set_road_input(a, slope).unwrap();
-            }
-        }
+        feed(&mut s, road, t0, comm);
         s.advance(t1, &mut |_| {}).unwrap();
         at(t1, &mut s);
     }
@@ -169,15 +175,7 @@ fn compare_with_fine_signal(
     let n = (t_end / fine_comm).round() as usize;
     for k in 0..n {
         let (t0, t1) = (k as f64 * fine_comm, (k + 1) as f64 * fine_comm);
-        match road {
-            Road::Internal(_) => {}
-            Road::Held => s.set_road_input(external_road(t0), [0.0; 2]).unwrap(),
-            Road::Ramped => {
-                let (a, b) = (external_road(t0), external_road(t1));
-                s.set_road_input(a, [(b[0] - a[0]) / comm, (b[1] - a[1]) / comm])
-                    .unwrap();
-            }
-        }
+        feed(&mut s, road, t0, comm);
         for m in 0..sub {
             let t = if sub == 1 {
                 t1
