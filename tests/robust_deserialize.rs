@@ -25,7 +25,7 @@ use fmi2_export::{Causality, FmiType, Model};
 use fmi2_test_master::sys::{fmi2FMUstate, fmi2LastSuccessfulTime};
 use hpis::fmi::*;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use std::ffi::c_char;
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -459,25 +459,12 @@ fn runner(default_cases: u32) -> TestRunner {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(default_cases);
-    let seed_text = std::env::var("HPIS_ROBUST_SEED").unwrap_or_else(|_| "20240216".into());
-    let seed: u64 = if seed_text == "random" {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-    } else {
-        seed_text
-            .parse()
-            .expect("HPIS_ROBUST_SEED: a number or `random`")
-    };
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
     let config = Config {
         cases,
         failure_persistence: None,
         ..Config::default()
     };
-    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
+    common::seeded_runner(20240216, config).0
 }
 
 fn report(name: &str) {

@@ -31,3 +31,24 @@ pub fn max_rel(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| ((x - y) / y).abs())
         .fold(0.0, f64::max)
 }
+
+/// A proptest runner seeded from `HPIS_ROBUST_SEED` (a number, or `random`; else
+/// `default_seed`), so that any failing run can be repeated exactly; and the seed it used.
+pub fn seeded_runner(
+    default_seed: u64,
+    config: proptest::test_runner::Config,
+) -> (proptest::test_runner::TestRunner, u64) {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    let seed: u64 = match std::env::var("HPIS_ROBUST_SEED") {
+        Ok(s) if s == "random" => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64,
+        Ok(s) => s.parse().expect("HPIS_ROBUST_SEED: a number or `random`"),
+        Err(_) => default_seed,
+    };
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &bytes);
+    (TestRunner::new_with_rng(config, rng), seed)
+}

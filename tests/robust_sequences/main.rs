@@ -44,7 +44,7 @@ use fmi2_test_master::sys::{
 use fmi2_test_master::{Sink, alloc};
 use hpis::fmi::*;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -115,29 +115,14 @@ fn env_cases(default: u32) -> u32 {
 }
 
 fn runner(cases: u32) -> (TestRunner, String) {
-    let seed_text = std::env::var("HPIS_ROBUST_SEED").unwrap_or_else(|_| "20240215".into());
-    let seed: u64 = if seed_text == "random" {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-    } else {
-        seed_text
-            .parse()
-            .expect("HPIS_ROBUST_SEED: a number or `random`")
-    };
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
     let config = Config {
         cases,
         failure_persistence: None,
         max_shrink_iters: 2000,
         ..Config::default()
     };
-    (
-        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes)),
-        seed.to_string(),
-    )
+    let (runner, seed) = common::seeded_runner(20240215, config);
+    (runner, seed.to_string())
 }
 
 #[test]
