@@ -292,6 +292,14 @@ def test_tyre_lift_off_is_one_sided():
     assert np.max(s[4]) <= W[0] * (1 + 1e-12) and np.max(s[5]) <= W[1] * (1 + 1e-12)
 
 
+def test_rk4_series_is_zero_before_settle():
+    # the series must not carry uninitialised memory before t_settle (it once did: np.empty)
+    r = H.simulate_rk4(dict(t_settle=0.5), 1.0, 1e-3, return_series=True)
+    k0 = int(round(0.5 / 1e-3))
+    assert np.all(r["series"][:, :k0] == 0.0) and np.all(np.isfinite(r["series"]))
+    assert np.all(r["series"][4:, k0:] != 0.0)
+
+
 def test_linear_modes_match_the_specification():
     m = H.linear_modes(dict(layout="S0"))
     f = dict(zip(m["dominant"], m["freqs_hz"]))

@@ -105,31 +105,12 @@ fn test(pytest_args: &[String]) -> Result<(), String> {
         .args(["test", "--workspace"]))?;
     fmu::readme(true)?;
     let py = python::venv()?;
-    // The reference model's own tests run in a process of their own: in one process with the
-    // FMU suites, its lift-off test has been seen to fail when the C-kernel tests are skipped
-    // (a dependence on what ran before that is not yet understood; alone it passes).
-    let suites: [&[&str]; 2] = [
-        &["fmu-tests/reference"],
-        &["fmu-tests", "--ignore=fmu-tests/reference"],
-    ];
-    for suite in suites {
-        let mut cmd = std::process::Command::new(&py);
-        cmd.current_dir(root())
-            .env("HPIS_FMU", &fmu)
-            .args(["-m", "pytest"])
-            .args(suite)
-            .args(["-q", "-ra"])
-            .args(pytest_args);
-        eprintln!("+ {cmd:?}");
-        let status = cmd
-            .status()
-            .map_err(|e| format!("cannot run pytest: {e}"))?;
-        // Exit code 5: no test selected, which a `-k` filter may do to one of the two suites.
-        let none_selected = status.code() == Some(5) && !pytest_args.is_empty();
-        if !status.success() && !none_selected {
-            return Err(format!("pytest {} failed ({status})", suite.join(" ")));
-        }
-    }
+    let mut cmd = std::process::Command::new(py);
+    cmd.current_dir(root())
+        .env("HPIS_FMU", &fmu)
+        .args(["-m", "pytest", "fmu-tests", "-q", "-ra"])
+        .args(pytest_args);
+    run(&mut cmd)?;
     robust::run()
 }
 
