@@ -1,6 +1,6 @@
 //! Building and bundling the `.fmu`.
 
-use crate::root;
+use crate::{root, toolchain};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -12,26 +12,74 @@ struct Built {
     out_dir: PathBuf,
 }
 
-fn cargo_build(release: bool) -> Result<Built, String> {
+/// The builds of the `hpis` cdylib.
+#[derive(Clone, Copy)]
+enum Build {
+    /// A debug build for this machine, for the generated tables only.
+    Host,
+    /// `binaries/linux64`: linked by zig against glibc 2.17 (manylinux2014), so that it loads
+    /// on RHEL 8, Debian 11, Ubuntu 20.04 and later, not only where it was built.
+    Linux64,
+    /// `binaries/win64`: mingw-w64, with its runtime linked in.
+    Win64,
+}
+
+/// The glibc the linux64 binary is linked against (cargo-zigbuild's target suffix).
+pub const GLIBC_FLOOR: &str = "2.17";
+
+fn cargo_build(build: Build) -> Result<Built, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut cmd = Command::new(cargo);
+    let mut cmd = match build {
+        Build::Host => Command::new(&cargo),
+        Build::Linux64 => {
+            let tools = crate::python::build_tools()?;
+            let path = std::env::var_os("PATH").unwrap_or_default();
+            let mut dirs = vec![tools.clone()];
+            dirs.extend(std::env::split_paths(&path));
+            let mut cmd = Command::new(tools.join("cargo-zigbuild"));
+            cmd.env(
+                "PATH",
+                std::env::join_paths(dirs).map_err(|e| e.to_string())?,
+            )
+            .env("CARGO", &cargo)
+            .arg("zigbuild")
+            .args([
+                "--target",
+                &format!("x86_64-unknown-linux-gnu.{GLIBC_FLOOR}"),
+            ]);
+            cmd
+        }
+        Build::Win64 => {
+            toolchain::ensure(&toolchain::MINGW)?;
+            toolchain::ensure_rust_target(toolchain::WIN64)?;
+            let mut cmd = Command::new(&cargo);
+            cmd.args(["build", "--target", toolchain::WIN64]);
+            cmd
+        }
+    };
+    if let Build::Host = build {
+        cmd.arg("build");
+    } else {
+        cmd.args(["--profile", "fmu"]);
+    }
     cmd.current_dir(root())
         .args([
-            "build",
             "--package",
             "hpis",
             "--lib",
             "--message-format=json-render-diagnostics",
         ])
         .stdout(Stdio::piped());
-    if release {
-        cmd.arg("--release");
-    }
     eprintln!("+ {cmd:?}");
     let out = cmd.output().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !out.status.success() {
         return Err("cargo build of the FMU failed".into());
     }
+    let suffix = if let Build::Win64 = build {
+        ".dll"
+    } else {
+        ".so"
+    };
     let (mut library, mut out_dir) = (None, None);
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
@@ -43,7 +91,7 @@ fn cargo_build(release: bool) -> Result<Built, String> {
         match msg["reason"].as_str() {
             Some("compiler-artifact") if msg["target"]["name"] == "hpis" => {
                 for f in msg["filenames"].as_array().into_iter().flatten() {
-                    if let Some(f) = f.as_str().filter(|f| f.ends_with(".so")) {
+                    if let Some(f) = f.as_str().filter(|f| f.ends_with(suffix)) {
                         library = Some(PathBuf::from(f));
                     }
                 }
@@ -55,49 +103,50 @@ fn cargo_build(release: bool) -> Result<Built, String> {
         }
     }
     Ok(Built {
-        library: library.ok_or("cargo reported no libhpis.so")?,
+        library: library.ok_or(format!("cargo reported no hpis{suffix}"))?,
         out_dir: out_dir.ok_or("cargo reported no build-script output for hpis")?,
     })
 }
 
-/// Builds `target/fmu/hpis.fmu` and returns its path.
+fn read(path: &std::path::Path) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Builds `target/fmu/hpis.fmu` (linux64 and win64 binaries) and returns its path.
 pub fn build() -> Result<PathBuf, String> {
-    let built = cargo_build(true)?;
+    let linux = cargo_build(Build::Linux64)?;
+    let windows = cargo_build(Build::Win64)?;
+    let xml = read(&linux.out_dir.join("modelDescription.xml"))?;
+    if read(&windows.out_dir.join("modelDescription.xml"))? != xml {
+        return Err("the linux64 and win64 builds generated different modelDescription.xml".into());
+    }
     let dir = root().join("target").join("fmu");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let path = dir.join("hpis.fmu");
     let tmp = dir.join("hpis.fmu.part");
-    let entries: [(&str, PathBuf); 3] = [
+    let entries: [(&str, Vec<u8>, u32); 4] = [
+        ("modelDescription.xml", xml.clone(), 0o644),
+        ("binaries/linux64/hpis.so", read(&linux.library)?, 0o755),
+        ("binaries/win64/hpis.dll", read(&windows.library)?, 0o755),
         (
-            "modelDescription.xml",
-            built.out_dir.join("modelDescription.xml"),
+            "documentation/index.html",
+            read(&linux.out_dir.join("index.html"))?,
+            0o644,
         ),
-        ("binaries/linux64/hpis.so", built.library.clone()),
-        ("documentation/index.html", built.out_dir.join("index.html")),
     ];
     let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    for (name, src) in &entries {
-        let data = std::fs::read(src).map_err(|e| format!("{}: {e}", src.display()))?;
-        let opts = if name.ends_with(".so") {
-            opts.unix_permissions(0o755)
-        } else {
-            opts
-        };
-        zip.start_file(*name, opts).map_err(|e| e.to_string())?;
-        zip.write_all(&data).map_err(|e| e.to_string())?;
+        .compression_method(zip::CompressionMethod::Deflated);
+    for (name, data, mode) in &entries {
+        zip.start_file(*name, opts.unix_permissions(*mode))
+            .map_err(|e| e.to_string())?;
+        zip.write_all(data).map_err(|e| e.to_string())?;
     }
     zip.finish().map_err(|e| e.to_string())?;
     std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
     // Also unpacked beside it, for readers and for tools that want the XML.
-    std::fs::copy(
-        built.out_dir.join("modelDescription.xml"),
-        dir.join("modelDescription.xml"),
-    )
-    .map_err(|e| e.to_string())?;
+    std::fs::write(dir.join("modelDescription.xml"), xml).map_err(|e| e.to_string())?;
     Ok(path)
 }
 
@@ -107,7 +156,7 @@ const END: &str = "<!-- END VARIABLES -->";
 /// Puts the generated variable table into README.md between its markers, or (`check`) fails
 /// if the README is out of step with the table.
 pub fn readme(check: bool) -> Result<(), String> {
-    let built = cargo_build(false)?;
+    let built = cargo_build(Build::Host)?;
     let table =
         std::fs::read_to_string(built.out_dir.join("variables.md")).map_err(|e| e.to_string())?;
     let path = root().join("README.md");

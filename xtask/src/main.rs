@@ -5,8 +5,10 @@ mod bench;
 mod fmu;
 mod golden;
 mod paper;
+mod platforms;
 mod python;
 mod robust;
+mod toolchain;
 
 use std::process::ExitCode;
 
@@ -33,7 +35,7 @@ enum Task {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         pytest_args: Vec<String>,
     },
-    /// Build the FMU in release mode and bundle target/fmu/hpis.fmu.
+    /// Build the FMU's linux64 and win64 binaries and bundle target/fmu/hpis.fmu.
     Fmu,
     /// The robustness checks that are not `cargo test` (ROBUSTNESS.md).
     Robust,
@@ -104,10 +106,14 @@ fn test(pytest_args: &[String]) -> Result<(), String> {
         .env("HPIS_FMU", &fmu)
         .args(["test", "--workspace"]))?;
     fmu::readme(true)?;
+    let programs = platforms::build()?;
     let py = python::venv()?;
     let mut cmd = std::process::Command::new(py);
     cmd.current_dir(root())
         .env("HPIS_FMU", &fmu)
+        .env("HPIS_PLATFORM_TESTS", &programs)
+        .env("WINEPREFIX", root().join("target").join("wine"))
+        .env("WINEDEBUG", "-all")
         .args(["-m", "pytest", "fmu-tests", "-q", "-ra"])
         .args(pytest_args);
     run(&mut cmd)?;

@@ -93,11 +93,30 @@ pub(crate) fn unpack(path: &Path) -> Result<Unpacked> {
 }
 
 /// A `file://` URI for a local absolute path (RFC 3986 percent-encoding of
-/// everything but unreserved characters and `/`).
+/// everything but unreserved characters and `/`). A Windows path `C:\\a\\b` becomes
+/// `file:///C:/a/b` (RFC 8089, appendix E.2).
 pub(crate) fn file_uri(path: &Path) -> String {
+    uri_of(path.as_os_str().as_encoded_bytes(), cfg!(windows))
+}
+
+fn uri_of(path: &[u8], windows: bool) -> String {
     let mut s = String::from("file://");
-    for &b in path.as_os_str().as_encoded_bytes() {
-        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+    let mut rest = path;
+    if windows {
+        rest = rest.strip_prefix(br"\\?\").unwrap_or(rest);
+        if let [drive, b':', tail @ ..] = rest
+            && drive.is_ascii_alphabetic()
+        {
+            s.push('/');
+            s.push(*drive as char);
+            s.push(':');
+            rest = tail;
+        }
+    }
+    for &b in rest {
+        if windows && b == b'\\' {
+            s.push('/');
+        } else if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
             s.push(b as char);
         } else {
             s.push_str(&format!("%{b:02X}"));
@@ -116,5 +135,14 @@ mod tests {
             file_uri(Path::new("/tmp/a b/resources")),
             "file:///tmp/a%20b/resources"
         );
+    }
+
+    #[test]
+    fn windows_paths() {
+        assert_eq!(
+            uri_of(br"C:\Users\a b\resources", true),
+            "file:///C:/Users/a%20b/resources"
+        );
+        assert_eq!(uri_of(br"\\?\Z:\tmp\x", true), "file:///Z:/tmp/x");
     }
 }

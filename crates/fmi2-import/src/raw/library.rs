@@ -19,10 +19,20 @@ fn open(path: &Path) -> std::result::Result<libloading::Library, libloading::Err
     unsafe { Library::open(Some(path), RTLD_NOW | RTLD_LOCAL) }.map(Into::into)
 }
 
+/// `LoadLibraryExW(path, LOAD_WITH_ALTERED_SEARCH_PATH)`: the DLL's own folder is searched
+/// for the DLLs it imports, as FMI 2.0 (section 2.3) asks of an importer on Windows.
+#[cfg(windows)]
+fn open(path: &Path) -> std::result::Result<libloading::Library, libloading::Error> {
+    use libloading::os::windows::{LOAD_WITH_ALTERED_SEARCH_PATH, Library};
+    // SAFETY: loading a library runs its initialisers: that is inherent to importing an FMU.
+    unsafe { Library::load_with_flags(path, LOAD_WITH_ALTERED_SEARCH_PATH) }.map(Into::into)
+}
+
 /// The loader's own description of why `path` did not load.
 fn load_error_message(e: &libloading::Error) -> String {
     match e {
         libloading::Error::DlOpenUnknown => "unknown dlopen error".into(),
+        libloading::Error::LoadLibraryExWUnknown => "unknown LoadLibraryExW error".into(),
         // The OS's text (dlerror) is the error's source; its Display only says "dlopen failed".
         e => std::error::Error::source(e).map_or_else(|| e.to_string(), ToString::to_string),
     }

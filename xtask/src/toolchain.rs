@@ -1,0 +1,104 @@
+//! The cross toolchains the `.fmu` is built and tested with, installed when missing: rustup
+//! targets, and Debian packages (as root, with apt-get). Where that cannot be done, one line
+//! says what to install.
+
+use crate::run;
+use std::process::{Command, Stdio};
+
+/// The Windows target of `binaries/win64`.
+pub const WIN64: &str = "x86_64-pc-windows-gnu";
+
+/// A program and the Debian packages that provide it.
+pub struct Tool {
+    pub program: &'static str,
+    pub packages: &'static [&'static str],
+    pub purpose: &'static str,
+}
+
+/// The mingw-w64 C compiler and linker of the win64 binaries.
+pub const MINGW: Tool = Tool {
+    program: "x86_64-w64-mingw32-gcc",
+    packages: &["gcc-mingw-w64-x86-64"],
+    purpose: "links binaries/win64/hpis.dll",
+};
+
+/// Wine, which runs the win64 tests.
+pub const WINE: Tool = Tool {
+    program: "wine",
+    packages: &["wine", "wine64"],
+    purpose: "runs the win64 binary in the tests",
+};
+
+/// binutils' objdump, which the tests read symbol versions and imports with.
+pub const OBJDUMP: Tool = Tool {
+    program: "objdump",
+    packages: &["binutils"],
+    purpose: "checks the binaries' imports in the tests",
+};
+
+fn found(program: &str) -> bool {
+    Command::new(program)
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok()
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+}
+
+/// Makes sure `tool.program` runs, installing its packages with apt-get if it does not.
+pub fn ensure(tool: &Tool) -> Result<(), String> {
+    if found(tool.program) {
+        return Ok(());
+    }
+    let wanted = tool.packages.join(" ");
+    if !(found("apt-get") && is_root()) {
+        return Err(format!(
+            "{} ({}) is missing: install Debian's {wanted} (apt-get install {wanted})",
+            tool.program, tool.purpose
+        ));
+    }
+    eprintln!(
+        "xtask: {} ({}) is missing; installing {wanted}",
+        tool.program, tool.purpose
+    );
+    let apt = |args: &[&str]| {
+        let mut cmd = Command::new("apt-get");
+        cmd.env("DEBIAN_FRONTEND", "noninteractive").args(args);
+        cmd
+    };
+    run(&mut apt(&["update", "-qq"]))?;
+    let mut install = apt(&["install", "-y", "-qq", "--no-install-recommends"]);
+    run(install.args(tool.packages))?;
+    if found(tool.program) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} still does not run after installing {wanted}",
+            tool.program
+        ))
+    }
+}
+
+/// Makes sure rustup has the standard library of `triple`.
+pub fn ensure_rust_target(triple: &str) -> Result<(), String> {
+    let out = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .map_err(|e| {
+            format!("cannot run rustup ({e}): add the target {triple} to your Rust toolchain")
+        })?;
+    if String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .any(|l| l.trim() == triple)
+    {
+        return Ok(());
+    }
+    run(Command::new("rustup").args(["target", "add", triple]))
+}
