@@ -38,7 +38,14 @@ def test_validates_without_a_single_message(fmu_path):
 def test_contents_and_capabilities(fmu_path, model_description):
     with zipfile.ZipFile(fmu_path) as z:
         names = set(z.namelist())
-    assert {"modelDescription.xml", "binaries/linux64/hpis.so", "documentation/index.html"} <= names
+        icon = z.read("model.png")
+        html = z.read("documentation/index.html").decode()
+    assert names == {"modelDescription.xml", "model.png", "binaries/linux64/hpis.so",
+                     "binaries/win64/hpis.dll", "documentation/index.html"}
+    # model.png: a PNG (signature, then the IHDR chunk with width and height), shown in the docs.
+    assert icon[:8] == b"\x89PNG\r\n\x1a\n" and icon[12:16] == b"IHDR"
+    assert int.from_bytes(icon[16:20], "big") >= 256 and int.from_bytes(icon[20:24], "big") >= 128
+    assert '<img src="../model.png"' in html
     cs = model_description.coSimulation
     assert cs.modelIdentifier == "hpis"
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate

@@ -122,10 +122,16 @@ pub fn build() -> Result<PathBuf, String> {
     }
     let dir = root().join("target").join("fmu");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let icon = dir.join("model.png");
+    crate::sketch::png(&icon)?;
+    if let Some(problem) = crate::font::font_problem() {
+        eprintln!("xtask: model.png: {problem}");
+    }
     let path = dir.join("hpis.fmu");
     let tmp = dir.join("hpis.fmu.part");
-    let entries: [(&str, Vec<u8>, u32); 4] = [
+    let entries: [(&str, Vec<u8>, u32); 5] = [
         ("modelDescription.xml", xml.clone(), 0o644),
+        ("model.png", read(&icon)?, 0o644),
         ("binaries/linux64/hpis.so", read(&linux.library)?, 0o755),
         ("binaries/win64/hpis.dll", read(&windows.library)?, 0o755),
         (

@@ -3,11 +3,13 @@
 
 mod bench;
 mod fmu;
+mod font;
 mod golden;
 mod paper;
 mod platforms;
 mod python;
 mod robust;
+mod sketch;
 mod toolchain;
 
 use std::process::ExitCode;

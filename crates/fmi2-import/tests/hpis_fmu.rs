@@ -359,7 +359,7 @@ fn refuses_a_model_identifier_without_its_binary() {
             available,
         } => {
             assert_eq!(expected, Path::new("binaries/linux64/hpis_renamed.so"));
-            assert_eq!(available, &["linux64"]);
+            assert_eq!(available, &["linux64", "win64"]);
         }
         other => panic!("{other:?}"),
     }
@@ -368,7 +368,10 @@ fn refuses_a_model_identifier_without_its_binary() {
         shown.contains("binaries/linux64/hpis_renamed.so is missing"),
         "{shown}"
     );
-    assert!(shown.contains("binaries present for: linux64"), "{shown}");
+    assert!(
+        shown.contains("binaries present for: linux64, win64"),
+        "{shown}"
+    );
 }
 
 /// A shared library exporting every FMI 2.0 function the importer resolves

@@ -203,7 +203,7 @@ pub fn run(a: &StudyArgs) -> Result<(), String> {
         if tag.is_empty() { r } else { r.join(&tag) }
     });
     std::fs::create_dir_all(&root).map_err(|e| format!("{}: {e}", root.display()))?;
-    if let Some(problem) = plots::font_problem() {
+    if let Some(problem) = crate::font::font_problem() {
         eprintln!("warning: {problem}");
     }
 
