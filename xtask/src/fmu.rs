@@ -60,7 +60,7 @@ fn cargo_build(build: Build) -> Result<Built, String> {
     if let Build::Host = build {
         cmd.arg("build");
     } else {
-        cmd.args(["--profile", "fmu"]);
+        cmd.args(["--profile", "fmu-release"]);
     }
     cmd.current_dir(root())
         .args([
