@@ -6,10 +6,20 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 /// What one `cargo build` produced: the shared library and the build script's output folder
-/// (which holds the generated modelDescription.xml and documentation).
+/// (for `hpis`: the generated modelDescription.xml and documentation).
 struct Built {
     library: PathBuf,
-    out_dir: PathBuf,
+    out_dir: Option<PathBuf>,
+}
+
+impl Built {
+    fn generated(&self, name: &str) -> Result<PathBuf, String> {
+        let dir = self
+            .out_dir
+            .as_ref()
+            .ok_or("cargo reported no build-script output for hpis")?;
+        Ok(dir.join(name))
+    }
 }
 
 /// The builds of the `hpis` cdylib.
@@ -27,7 +37,9 @@ enum Build {
 /// The glibc the linux64 binary is linked against (cargo-zigbuild's target suffix).
 pub const GLIBC_FLOOR: &str = "2.17";
 
-fn cargo_build(build: Build) -> Result<Built, String> {
+/// Builds the cdylib of `package` (whose library target is `package` with `_` for `-`).
+fn cargo_build(build: Build, package: &str) -> Result<Built, String> {
+    let lib_name = package.replace('-', "_");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = match build {
         Build::Host => Command::new(&cargo),
@@ -65,7 +77,7 @@ fn cargo_build(build: Build) -> Result<Built, String> {
     cmd.current_dir(root())
         .args([
             "--package",
-            "hpis",
+            package,
             "--lib",
             "--message-format=json-render-diagnostics",
         ])
@@ -85,26 +97,30 @@ fn cargo_build(build: Build) -> Result<Built, String> {
         let Ok(msg) = serde_json::from_str::<serde_json::Value>(line) else {
             continue;
         };
-        let is_hpis = msg["package_id"].as_str().is_some_and(|id| {
-            id.contains("hpis#") || id.contains("/main#") || id.contains("hpis@")
-        });
+        let is_package = msg["target"]["name"] == lib_name.as_str();
         match msg["reason"].as_str() {
-            Some("compiler-artifact") if msg["target"]["name"] == "hpis" => {
+            Some("compiler-artifact") if is_package => {
                 for f in msg["filenames"].as_array().into_iter().flatten() {
                     if let Some(f) = f.as_str().filter(|f| f.ends_with(suffix)) {
                         library = Some(PathBuf::from(f));
                     }
                 }
             }
-            Some("build-script-executed") if is_hpis => {
+            Some("build-script-executed")
+                if msg["package_id"].as_str().is_some_and(|id| {
+                    id.contains(&format!("{package}#"))
+                        || id.contains("/main#")
+                        || id.contains(&format!("{package}@"))
+                }) =>
+            {
                 out_dir = msg["out_dir"].as_str().map(PathBuf::from);
             }
             _ => {}
         }
     }
     Ok(Built {
-        library: library.ok_or(format!("cargo reported no hpis{suffix}"))?,
-        out_dir: out_dir.ok_or("cargo reported no build-script output for hpis")?,
+        library: library.ok_or(format!("cargo reported no {lib_name}{suffix}"))?,
+        out_dir,
     })
 }
 
@@ -114,10 +130,10 @@ fn read(path: &std::path::Path) -> Result<Vec<u8>, String> {
 
 /// Builds `target/fmu/hpis.fmu` (linux64 and win64 binaries) and returns its path.
 pub fn build() -> Result<PathBuf, String> {
-    let linux = cargo_build(Build::Linux64)?;
-    let windows = cargo_build(Build::Win64)?;
-    let xml = read(&linux.out_dir.join("modelDescription.xml"))?;
-    if read(&windows.out_dir.join("modelDescription.xml"))? != xml {
+    let linux = cargo_build(Build::Linux64, "hpis")?;
+    let windows = cargo_build(Build::Win64, "hpis")?;
+    let xml = read(&linux.generated("modelDescription.xml")?)?;
+    if read(&windows.generated("modelDescription.xml")?)? != xml {
         return Err("the linux64 and win64 builds generated different modelDescription.xml".into());
     }
     let dir = root().join("target").join("fmu");
@@ -136,23 +152,51 @@ pub fn build() -> Result<PathBuf, String> {
         ("binaries/win64/hpis.dll", read(&windows.library)?, 0o755),
         (
             "documentation/index.html",
-            read(&linux.out_dir.join("index.html"))?,
+            read(&linux.generated("index.html")?)?,
             0o644,
         ),
     ];
-    let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    write_zip(&tmp, &entries)?;
+    std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Also unpacked beside it, for readers and for tools that want the XML.
+    std::fs::write(dir.join("modelDescription.xml"), xml).map_err(|e| e.to_string())?;
+    Ok(path)
+}
+
+/// Writes a zip archive of `(name, bytes, unix mode)` entries.
+fn write_zip(path: &std::path::Path, entries: &[(&str, Vec<u8>, u32)]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
-    for (name, data, mode) in &entries {
+    for (name, data, mode) in entries {
         zip.start_file(*name, opts.unix_permissions(*mode))
             .map_err(|e| e.to_string())?;
         zip.write_all(data).map_err(|e| e.to_string())?;
     }
     zip.finish().map_err(|e| e.to_string())?;
-    std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
-    // Also unpacked beside it, for readers and for tools that want the XML.
-    std::fs::write(dir.join("modelDescription.xml"), xml).map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Builds `target/fmu/bump_road.fmu` (linux64): the road-bump FMU of the co-simulation tests
+/// (crates/bump-road), and returns its path.
+pub fn build_bump_road() -> Result<PathBuf, String> {
+    let built = cargo_build(Build::Linux64, "bump-road")?;
+    let crate_dir = root().join("crates").join("bump-road");
+    let path = root().join("target").join("fmu").join("bump_road.fmu");
+    let entries = [
+        (
+            "modelDescription.xml",
+            read(&crate_dir.join("modelDescription.xml"))?,
+            0o644,
+        ),
+        (
+            "binaries/linux64/bump_road.so",
+            read(&built.library)?,
+            0o755,
+        ),
+    ];
+    write_zip(&path, &entries)?;
     Ok(path)
 }
 
@@ -162,9 +206,9 @@ const END: &str = "<!-- END VARIABLES -->";
 /// Puts the generated variable table into README.md between its markers, or (`check`) fails
 /// if the README is out of step with the table.
 pub fn readme(check: bool) -> Result<(), String> {
-    let built = cargo_build(Build::Host)?;
+    let built = cargo_build(Build::Host, "hpis")?;
     let table =
-        std::fs::read_to_string(built.out_dir.join("variables.md")).map_err(|e| e.to_string())?;
+        std::fs::read_to_string(built.generated("variables.md")?).map_err(|e| e.to_string())?;
     let path = root().join("README.md");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let (Some(b), Some(e)) = (text.find(BEGIN), text.find(END)) else {

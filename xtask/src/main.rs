@@ -109,11 +109,13 @@ fn test(pytest_args: &[String]) -> Result<(), String> {
         .args(["test", "--workspace"]))?;
     fmu::readme(true)?;
     let programs = platforms::build()?;
+    let bump_road = fmu::build_bump_road()?;
     let py = python::venv()?;
     let mut cmd = std::process::Command::new(py);
     cmd.current_dir(root())
         .env("HPIS_FMU", &fmu)
         .env("HPIS_PLATFORM_TESTS", &programs)
+        .env("HPIS_BUMP_ROAD_FMU", &bump_road)
         .env("WINEPREFIX", root().join("target").join("wine"))
         .env("WINEDEBUG", "-all")
         .args(["-m", "pytest", "fmu-tests", "-q", "-ra"])
