@@ -2,7 +2,9 @@
 
 - binaries/linux64/hpis.so: imports no glibc symbol newer than 2.17 (manylinux2014), exports
   exactly the standard's fmi2 functions, is stripped, and runs under the system's loader
-  (the portable C master, harness/master.c, dlopen).
+  (the portable C master, harness/master.c, dlopen), here and in a Debian 11 tree (glibc 2.31,
+  chroot), where the library as a plain `cargo build --release` links it on this machine does
+  not load.
 - binaries/win64/hpis.dll: imports only DLLs every Windows has (no mingw runtime), exports
   exactly the fmi2 functions, is stripped, and runs under Wine: the same C master compiled with
   mingw-w64, and hpis-anneal cross-compiled for Windows (its importer loads the DLL with
@@ -136,7 +138,9 @@ def test_binaries_are_stripped(unpacked, binary):
     assert path.stat().st_size < 2_000_000
 
 
-def master_run(programs, model_description, library, wine=None) -> dict:
+def master_run(programs, model_description, library, wine=None, root=None) -> dict:
+    """The C master's run of `library` (under Wine with `wine`, in the chroot `root` with the
+    glibc-2.17 build of the master)."""
     md = model_description
     b1 = next(v.valueReference for v in md.modelVariables if v.name == "b1")
     outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
@@ -144,6 +148,10 @@ def master_run(programs, model_description, library, wine=None) -> dict:
     if wine:
         cmd = [wine, str(programs / "master.exe"), windows_path(library), md.guid,
                "file:///" + windows_path(library.parent).replace("\\", "/")]
+    elif root:
+        inside = pathlib.Path("/") / library.relative_to(root)
+        cmd = ["chroot", str(root), str(pathlib.Path("/") / (programs / "master-glibc-floor").relative_to(root)),
+               str(inside), md.guid, inside.parent.as_uri()]
     else:
         cmd = [str(programs / "master"), str(library), md.guid, library.parent.as_uri()]
     cmd += [repr(float(ex.stopTime)), repr(float(ex.stepSize)), str(b1)]
@@ -220,3 +228,37 @@ def test_hpis_anneal_for_windows_under_wine_agrees_with_linux64(programs, fmu_pa
            dict(values=count, differing=differing, max_relative_difference=worst,
                 evaluations=len(linux["evaluations"])))
     assert worst <= 1e-12
+
+
+@pytest.fixture(scope="module")
+def debian(programs, so):
+    """The Debian 11 tree, holding the programs folder's master and the .fmu's hpis.so."""
+    root = programs / "bullseye"
+    libc = next((root / "lib" / "x86_64-linux-gnu").glob("libc-2.*.so"))
+    assert libc.name == "libc-2.31.so", libc
+    opt = root / "opt" / "hpis-test"
+    opt.mkdir(parents=True, exist_ok=True)
+    for src, name in [(programs / "master-glibc-floor", "master-glibc-floor"), (so, "hpis.so"),
+                      (programs / "hpis-native.so", "hpis-native.so")]:
+        (opt / name).write_bytes(src.read_bytes())
+        (opt / name).chmod(0o755)
+    return root, opt
+
+
+def test_linux64_runs_on_debian_11(programs, model_description, so, debian):
+    root, opt = debian
+    here = master_run(programs, model_description, so)
+    there = master_run(opt, model_description, opt / "hpis.so", root=root)
+    worst, differing = relative_difference(here["values"], there["values"])
+    record(programs, "debian_11_glibc_2_31",
+           dict(outputs=len(here["values"]), differing=differing, max_relative_difference=worst))
+    assert worst <= 1e-12
+
+
+def test_a_plain_release_build_does_not_load_on_debian_11(model_description, debian):
+    """The check above can fail: the library linked the usual way here needs a newer glibc."""
+    root, opt = debian
+    out = subprocess.run(["chroot", str(root), "/opt/hpis-test/master-glibc-floor", "/opt/hpis-test/hpis-native.so",
+                          model_description.guid, "file:///opt/hpis-test", "1", "0.01", "1", "110"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "GLIBC_2." in out.stderr and "not found" in out.stderr, out.stderr

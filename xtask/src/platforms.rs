@@ -1,7 +1,9 @@
 //! The programs `fmu-tests/test_platforms.py` runs the `.fmu`'s binaries with, built into
-//! `target/platform-tests/`: the portable C master for linux64 (gcc) and win64 (mingw-w64),
-//! `hpis-anneal` for both, and, beside the Windows programs, the `bcryptprimitives.dll` shim
-//! that Wine 8 lacks (fmu-tests/harness/bcryptprimitives_shim.c).
+//! `target/platform-tests/`: the portable C master for linux64 (gcc, and zig against glibc
+//! 2.17 for older systems) and win64 (mingw-w64), `hpis-anneal` for both, the
+//! `bcryptprimitives.dll` shim that Wine 8 lacks (fmu-tests/harness/bcryptprimitives_shim.c),
+//! a Debian 11 tree (glibc 2.31) to run the linux64 binary in, and, to show that this test can
+//! fail, `hpis-native.so`: the library as a plain `cargo build --release` links it here.
 
 use crate::{root, run, toolchain};
 use std::path::PathBuf;
@@ -9,7 +11,12 @@ use std::process::Command;
 
 /// Builds the programs and returns their folder.
 pub fn build() -> Result<PathBuf, String> {
-    for tool in [&toolchain::MINGW, &toolchain::WINE, &toolchain::OBJDUMP] {
+    for tool in [
+        &toolchain::MINGW,
+        &toolchain::WINE,
+        &toolchain::OBJDUMP,
+        &toolchain::DEBOOTSTRAP,
+    ] {
         toolchain::ensure(tool)?;
     }
     toolchain::ensure_rust_target(toolchain::WIN64)?;
@@ -35,7 +42,27 @@ pub fn build() -> Result<PathBuf, String> {
         .arg(dir.join("bcryptprimitives.dll"))
         .arg(harness.join("bcryptprimitives_shim.c"))
         .arg("-ladvapi32"))?;
+    let tools = crate::python::build_tools()?;
+    run(Command::new(tools.join("python"))
+        .args(["-m", "ziglang", "cc", "-target"])
+        .arg(format!("x86_64-linux-gnu.{}", crate::fmu::GLIBC_FLOOR))
+        .args(warnings)
+        .arg("-o")
+        .arg(dir.join("master-glibc-floor"))
+        .arg(harness.join("master.c"))
+        .args(["-ldl", "-lm"]))?;
+    debian(&dir.join(DEBIAN_SUITE))?;
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(Command::new(&cargo).current_dir(root()).args([
+        "build",
+        "--release",
+        "--package",
+        "hpis",
+        "--lib",
+    ]))?;
+    let native = root().join("target/release/libhpis.so");
+    std::fs::copy(&native, dir.join("hpis-native.so"))
+        .map_err(|e| format!("{}: {e}", native.display()))?;
     for (target, exe) in [
         (None, "hpis-anneal"),
         (Some(toolchain::WIN64), "hpis-anneal.exe"),
@@ -53,4 +80,24 @@ pub fn build() -> Result<PathBuf, String> {
         std::fs::copy(&from, dir.join(exe)).map_err(|e| format!("{}: {e}", from.display()))?;
     }
     Ok(dir)
+}
+
+/// Debian 11 "bullseye", glibc 2.31: older than the glibc this machine builds against, and one
+/// of the systems a binary linked here by default does not load on.
+const DEBIAN_SUITE: &str = "bullseye";
+
+/// A minimal Debian tree at `dir` (debootstrap, once: about 100 MB, 1.5 min).
+fn debian(dir: &std::path::Path) -> Result<(), String> {
+    let done = dir.join(".hpis-debootstrap-complete");
+    if done.exists() {
+        return Ok(());
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    run(Command::new(toolchain::DEBOOTSTRAP.program)
+        .args(["--variant=minbase", DEBIAN_SUITE])
+        .arg(dir)
+        .arg("http://deb.debian.org/debian"))?;
+    std::fs::write(&done, "").map_err(|e| format!("{}: {e}", done.display()))
 }

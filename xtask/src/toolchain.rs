@@ -29,6 +29,13 @@ pub const WINE: Tool = Tool {
     purpose: "runs the win64 binary in the tests",
 };
 
+/// debootstrap, which makes the Debian 11 tree the linux64 binary is run in.
+pub const DEBOOTSTRAP: Tool = Tool {
+    program: "debootstrap",
+    packages: &["debootstrap"],
+    purpose: "makes the Debian 11 (glibc 2.31) tree the tests load the linux64 binary in",
+};
+
 /// binutils' objdump, which the tests read symbol versions and imports with.
 pub const OBJDUMP: Tool = Tool {
     program: "objdump",
