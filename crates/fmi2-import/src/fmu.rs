@@ -40,7 +40,8 @@ impl std::fmt::Debug for Fmu {
 impl Fmu {
     /// Open an `.fmu`: unzip it into a temporary directory (removed when the
     /// `Fmu` is dropped), parse `modelDescription.xml`, check it is FMI 2.0
-    /// with `<CoSimulation>`, load `binaries/linux64/<modelIdentifier>.so`
+    /// with `<CoSimulation>`, load this platform's `binaries/linux64/<modelIdentifier>.so`
+    /// or `binaries/win64/<modelIdentifier>.dll`
     /// (see [`raw::binary_path`](crate::raw::binary_path)) and resolve every
     /// FMI 2.0 common and Co-Simulation function.
     pub fn open(path: impl AsRef<Path>) -> Result<Arc<Fmu>> {

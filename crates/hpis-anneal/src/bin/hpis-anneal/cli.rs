@@ -47,7 +47,7 @@ pub enum Command {
 
 #[derive(Args, Debug)]
 pub struct OptimizeArgs {
-    /// The FMU (FMI 2.0 Co-Simulation, linux64).
+    /// The FMU (FMI 2.0 Co-Simulation, with a binary for this platform: linux64 or win64).
     #[arg(long, value_name = "FILE")]
     pub fmu: PathBuf,
     /// A tuned Real parameter (or input) and its bounds; repeat per parameter.
