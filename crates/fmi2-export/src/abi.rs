@@ -17,13 +17,14 @@
 pub(crate) mod callbacks;
 mod export;
 
-use crate::instance::{Instance, allowed};
+use crate::instance::{Instance, Interface, allowed};
 use crate::model::Model;
 use crate::registry;
 use crate::state::Snapshot;
 use crate::sys::{
     Status, fmi2Boolean, fmi2Byte, fmi2CallbackFreeMemory, fmi2CallbackFunctions, fmi2CoSimulation,
     fmi2Component, fmi2Error, fmi2FMUstate, fmi2False, fmi2Integer, fmi2LastSuccessfulTime,
+    fmi2ModelExchange,
     fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Terminated, fmi2Type, fmi2ValueReference,
 };
 use callbacks::Logger;
@@ -185,11 +186,21 @@ unsafe fn instantiate_<M: Model>(
         );
         std::ptr::null_mut()
     };
-    if fmu_type != fmi2CoSimulation {
-        return refuse(format!(
-            "fmuType = {fmu_type} refused: this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
-        ));
-    }
+    let interface = match fmu_type {
+        t if t == fmi2CoSimulation => Interface::CoSimulation,
+        t if t == fmi2ModelExchange && M::MODEL_EXCHANGE => Interface::ModelExchange,
+        t if t == fmi2ModelExchange => {
+            return refuse(format!(
+                "fmuType = {t} (fmi2ModelExchange) refused: this FMU implements Co-Simulation \
+                 (fmi2CoSimulation = 1) only"
+            ));
+        }
+        t => {
+            return refuse(format!(
+                "fmuType = {t} refused: it must be fmi2ModelExchange (0) or fmi2CoSimulation (1)"
+            ));
+        }
+    };
     match unsafe { c_str(fmu_guid) } {
         Some(g) if g.to_bytes() == M::GUID.as_bytes() => {}
         Some(g) => {
@@ -219,7 +230,7 @@ unsafe fn instantiate_<M: Model>(
             align_of::<Block<M>>()
         ));
     }
-    let inst = Instance::<M>::new(name.clone(), log, logging_on != fmi2False);
+    let inst = Instance::<M>::new(name.clone(), log, logging_on != fmi2False, interface);
     // SAFETY: p is non-NULL, aligned and large enough for a Block.
     unsafe {
         p.write(Block {
@@ -678,7 +689,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
     with::<M>(c, F, |i| {
-        if let Err(s) = i.check(F, allowed::GET_OUTPUT_DERIVATIVES) {
+        if let Err(s) = i.check_in(F, Interface::CoSimulation, allowed::GET_OUTPUT_DERIVATIVES) {
             return s;
         }
         i.error(
@@ -706,7 +717,7 @@ pub unsafe fn do_step<M: Model>(
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     const F: &str = "fmi2CancelStep";
-    with::<M>(c, F, |i| match i.check(F, allowed::CANCEL_STEP) {
+    with::<M>(c, F, |i| match i.check_in(F, Interface::CoSimulation, allowed::CANCEL_STEP) {
         Ok(()) => Status::Ok,
         Err(s) => s,
     })

@@ -12,7 +12,9 @@ use crate::vars::{Causality, FmiType, VarInfo, Variability, settable_while_stepp
 use std::collections::HashSet;
 use std::ffi::{CStr, CString};
 
-/// Which states allow which call (FMI 2.0, section 4.2.4; Co-Simulation only).
+/// Which states allow which call (FMI 2.0, sections 3.2.3 and 4.2.4). A Co-Simulation instance
+/// never enters EventMode or ContinuousTimeMode, a Model Exchange instance never a Step state;
+/// the functions of one interface are refused on an instance of the other by [`Interface`].
 pub mod allowed {
     use super::FsmState::*;
     const fn mask(states: &[super::FsmState]) -> u16 {
@@ -30,6 +32,8 @@ pub mod allowed {
         StepComplete,
         StepFailed,
         StepCanceled,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ]);
@@ -38,17 +42,25 @@ pub mod allowed {
     pub const SETUP_EXPERIMENT: u16 = mask(&[Instantiated]);
     pub const ENTER_INITIALIZATION_MODE: u16 = mask(&[Instantiated]);
     pub const EXIT_INITIALIZATION_MODE: u16 = mask(&[InitializationMode]);
-    pub const TERMINATE: u16 = mask(&[StepComplete, StepFailed]);
+    pub const TERMINATE: u16 = mask(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
     pub const RESET: u16 = SET_DEBUG_LOGGING;
     pub const GET: u16 = mask(&[
         InitializationMode,
         StepComplete,
         StepFailed,
         StepCanceled,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ]);
-    pub const SET: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
+    pub const SET: u16 = mask(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ]);
     pub const FMU_STATE: u16 = SET_DEBUG_LOGGING;
     pub const DIRECTIONAL_DERIVATIVE: u16 = GET;
     pub const SET_INPUT_DERIVATIVES: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
@@ -58,19 +70,54 @@ pub mod allowed {
     /// Only in StepInProgress, which this FMU never enters (no asynchronous steps).
     pub const CANCEL_STEP: u16 = 0;
     pub const GET_STATUS: u16 = mask(&[StepComplete, StepFailed, Terminated]);
+    // Model Exchange only.
+    pub const ENTER_EVENT_MODE: u16 = mask(&[EventMode, ContinuousTimeMode]);
+    pub const NEW_DISCRETE_STATES: u16 = mask(&[EventMode]);
+    pub const ENTER_CONTINUOUS_TIME_MODE: u16 = mask(&[EventMode]);
+    pub const COMPLETED_INTEGRATOR_STEP: u16 = mask(&[ContinuousTimeMode]);
+    pub const SET_TIME: u16 = mask(&[EventMode, ContinuousTimeMode]);
+    pub const SET_CONTINUOUS_STATES: u16 = mask(&[ContinuousTimeMode]);
+    pub const GET_EVENT_INDICATORS: u16 = mask(&[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]);
+    pub const GET_CONTINUOUS_STATES: u16 = GET_EVENT_INDICATORS;
+    pub const GET_DERIVATIVES: u16 = mask(&[EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const GET_NOMINALS: u16 =
+        mask(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
+}
+
+/// The interface an instance was instantiated for (fmi2Instantiate's fmuType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
 }
 
 /// One instance of model `M`.
 pub struct Instance<M: Model> {
     name: CString,
+    pub(crate) interface: Interface,
     logger: Logger,
     pub(crate) state: FsmState,
     logging_on: bool,
     /// The declared categories, and whether each is on.
     categories: Vec<(CString, bool)>,
-    model: M,
-    time: f64,
-    start_time: f64,
+    pub(crate) model: M,
+    pub(crate) time: f64,
+    pub(crate) start_time: f64,
     stop_time: Option<f64>,
     /// FMU states handed out and not yet freed (as addresses): only these are accepted back.
     pub(crate) snapshots: HashSet<usize>,
@@ -91,7 +138,7 @@ fn same_time(a: f64, b: f64) -> bool {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(name: CString, logger: Logger, logging_on: bool) -> Self {
+    pub fn new(name: CString, logger: Logger, logging_on: bool, interface: Interface) -> Self {
         let categories = M::LOG_CATEGORIES
             .iter()
             .map(|c| {
@@ -103,6 +150,7 @@ impl<M: Model> Instance<M> {
             .collect();
         Instance {
             name,
+            interface,
             logger,
             state: FsmState::Instantiated,
             logging_on,
@@ -178,6 +226,26 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         self.refuse(function)
+    }
+
+    /// Refuses a call of the other interface's functions, or one the state machine does not
+    /// allow now.
+    #[inline]
+    pub fn check_in(
+        &mut self,
+        function: &str,
+        interface: Interface,
+        mask: u16,
+    ) -> Result<(), Status> {
+        if self.interface != interface {
+            let msg = format!(
+                "{function} is a {} function, and this instance was instantiated for {}",
+                interface.name(),
+                self.interface.name()
+            );
+            return Err(self.error(function, &msg));
+        }
+        self.check(function, mask)
     }
 
     #[cold]
@@ -288,7 +356,10 @@ impl<M: Model> Instance<M> {
         }
         match self.model.exit_initialization() {
             Ok(()) => {
-                self.state = FsmState::StepComplete;
+                self.state = match self.interface {
+                    Interface::CoSimulation => FsmState::StepComplete,
+                    Interface::ModelExchange => FsmState::EventMode,
+                };
                 Status::Ok
             }
             Err(e) => self.error(F, &e),
@@ -354,7 +425,20 @@ impl<M: Model> Instance<M> {
         }
         match self.state {
             FsmState::Instantiated | FsmState::InitializationMode => Ok(()),
-            FsmState::StepComplete => {
+            FsmState::ContinuousTimeMode => {
+                if v.causality == Causality::Input
+                    && v.variability == Variability::Continuous
+                    && v.kind.fmi_type() == FmiType::Real
+                {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "'{name}' cannot be set in ContinuousTimeMode, where only continuous-time \
+                         inputs can (FMI 2.0, section 3.2.3): set it in EventMode"
+                    ))
+                }
+            }
+            FsmState::StepComplete | FsmState::EventMode => {
                 if v.causality == Causality::Input || v.variability == Variability::Tunable {
                     Ok(())
                 } else {
@@ -537,7 +621,7 @@ impl<M: Model> Instance<M> {
         values: &[f64],
     ) -> Status {
         const F: &str = "fmi2SetRealInputDerivatives";
-        if let Err(s) = self.check(F, allowed::SET_INPUT_DERIVATIVES) {
+        if let Err(s) = self.check_in(F, Interface::CoSimulation, allowed::SET_INPUT_DERIVATIVES) {
             return s;
         }
         let phase = self.phase();
@@ -558,7 +642,7 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         const F: &str = "fmi2DoStep";
-        if let Err(s) = self.check(F, allowed::DO_STEP) {
+        if let Err(s) = self.check_in(F, Interface::CoSimulation, allowed::DO_STEP) {
             return s;
         }
         if !(h.is_finite() && h > 0.0) {
@@ -608,12 +692,16 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn last_successful_time(&mut self) -> Result<f64, Status> {
-        self.check("fmi2GetRealStatus", allowed::GET_STATUS)?;
+        self.check_in(
+            "fmi2GetRealStatus",
+            Interface::CoSimulation,
+            allowed::GET_STATUS,
+        )?;
         Ok(self.model.last_successful_time())
     }
 
     pub fn check_status_call(&mut self, function: &str) -> Result<(), Status> {
-        self.check(function, allowed::GET_STATUS)
+        self.check_in(function, Interface::CoSimulation, allowed::GET_STATUS)
     }
 
     // ------------------------------------------------------------------------ FMU state
@@ -633,6 +721,24 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi2SetFMUstate";
         if let Err(s) = self.check(F, allowed::FMU_STATE) {
             return s;
+        }
+        let foreign = match self.interface {
+            Interface::CoSimulation => {
+                matches!(snap.fsm, FsmState::EventMode | FsmState::ContinuousTimeMode)
+            }
+            Interface::ModelExchange => matches!(
+                snap.fsm,
+                FsmState::StepComplete | FsmState::StepFailed | FsmState::StepCanceled
+            ),
+        };
+        if foreign {
+            let msg = format!(
+                "refused: the state was taken in {} by an instance of the other interface, and \
+                 this one is a {} instance",
+                snap.fsm.name(),
+                self.interface.name()
+            );
+            return self.error(F, &msg);
         }
         self.model = snap.model.clone();
         self.time = snap.time;

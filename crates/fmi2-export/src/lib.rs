@@ -17,6 +17,7 @@
 
 #[allow(unsafe_code)]
 pub mod abi;
+mod exchange;
 mod instance;
 pub mod model;
 mod registry;
@@ -27,5 +28,5 @@ pub mod vars;
 /// `fmi2_export::sys`.
 pub use fmi2_sys as sys;
 
-pub use model::{Failure, Model, Phase};
+pub use model::{ContinuousModel, EventInfo, Failure, Model, Phase};
 pub use vars::{Causality, FmiType, Initial, Kind, VarInfo, Variability};

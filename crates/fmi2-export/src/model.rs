@@ -35,6 +35,9 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Why the model ignores fmi2SetupExperiment's tolerance, if it does: then a defined
     /// tolerance is logged as a warning with this reason.
     const TOLERANCE_IGNORED: Option<&'static str> = None;
+    /// Whether fmi2Instantiate accepts fmi2ModelExchange: true exactly for a
+    /// [`ContinuousModel`] exported with `export_fmi2!(Model, model_exchange)`.
+    const MODEL_EXCHANGE: bool = false;
 
     /// Every variable, in modelDescription order.
     fn variables() -> &'static [VarInfo];
@@ -81,4 +84,44 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// After deserializing untrusted bytes: rebuild what is not serialized, check the rest,
     /// including that the model is at the state's communication time `time`.
     fn restored(&mut self, time: f64) -> Result<(), Failure>;
+}
+
+/// What fmi2NewDiscreteStates reports (FMI 2.0's fmi2EventInfo).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    /// The next time event, if there is one.
+    pub next_event_time: Option<f64>,
+}
+
+/// A model that also offers FMI 2.0 Model Exchange: the importer's integrator owns time and
+/// the continuous states between events and asks the model for derivatives and event
+/// indicators. The adapter checks every call's state, pointers and array lengths first.
+pub trait ContinuousModel: Model {
+    /// The number of continuous states (`ModelStructure/Derivatives`).
+    const STATES: usize;
+    /// The number of event indicators (`numberOfEventIndicators`).
+    const EVENT_INDICATORS: usize;
+
+    /// fmi2SetTime: the time of the next evaluation.
+    fn set_time(&mut self, t: f64) -> Result<(), Failure>;
+    /// fmi2SetContinuousStates; `x.len() == STATES`, every value finite.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Failure>;
+    /// fmi2GetContinuousStates into `x` (`STATES` long).
+    fn continuous_states(&self, x: &mut [f64]);
+    /// fmi2GetNominalsOfContinuousStates into `x` (`STATES` long).
+    fn nominals(&self, x: &mut [f64]);
+    /// fmi2GetDerivatives at the current time and states into `dx` (`STATES` long).
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), Failure>;
+    /// fmi2GetEventIndicators into `z` (`EVENT_INDICATORS` long): a sign change between two
+    /// evaluations is a state event.
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), Failure>;
+    /// fmi2NewDiscreteStates: the event iteration at the current time.
+    fn new_discrete_states(&mut self) -> Result<EventInfo, Failure>;
+    /// fmi2CompletedIntegratorStep: an accepted integrator step; whether an event must be
+    /// handled now (`enterEventMode`).
+    fn completed_integrator_step(&mut self) -> Result<bool, Failure>;
 }

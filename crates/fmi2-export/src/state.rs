@@ -32,6 +32,11 @@ pub enum FsmState {
     Terminated,
     Error,
     Fatal,
+    /// Model Exchange: between fmi2ExitInitializationMode (or fmi2EnterEventMode) and
+    /// fmi2EnterContinuousTimeMode.
+    EventMode,
+    /// Model Exchange: the importer's integrator owns time and the continuous states.
+    ContinuousTimeMode,
 }
 
 impl FsmState {
@@ -49,6 +54,8 @@ impl FsmState {
             FsmState::Terminated => "Terminated",
             FsmState::Error => "Error",
             FsmState::Fatal => "Fatal",
+            FsmState::EventMode => "EventMode",
+            FsmState::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 }
