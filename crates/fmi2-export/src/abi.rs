@@ -15,6 +15,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 pub(crate) mod callbacks;
+pub mod exchange;
 mod export;
 
 use crate::instance::{Instance, Interface, allowed};
@@ -24,8 +25,8 @@ use crate::state::Snapshot;
 use crate::sys::{
     Status, fmi2Boolean, fmi2Byte, fmi2CallbackFreeMemory, fmi2CallbackFunctions, fmi2CoSimulation,
     fmi2Component, fmi2Error, fmi2FMUstate, fmi2False, fmi2Integer, fmi2LastSuccessfulTime,
-    fmi2ModelExchange,
-    fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Terminated, fmi2Type, fmi2ValueReference,
+    fmi2ModelExchange, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Terminated, fmi2Type,
+    fmi2ValueReference,
 };
 use callbacks::Logger;
 use std::any::TypeId;
@@ -717,9 +718,11 @@ pub unsafe fn do_step<M: Model>(
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     const F: &str = "fmi2CancelStep";
-    with::<M>(c, F, |i| match i.check_in(F, Interface::CoSimulation, allowed::CANCEL_STEP) {
-        Ok(()) => Status::Ok,
-        Err(s) => s,
+    with::<M>(c, F, |i| {
+        match i.check_in(F, Interface::CoSimulation, allowed::CANCEL_STEP) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
     })
 }
 

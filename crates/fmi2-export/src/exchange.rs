@@ -47,7 +47,10 @@ impl<M: ContinuousModel> Instance<M> {
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         const F: &str = "fmi2NewDiscreteStates";
         self.check_in(F, ME, allowed::NEW_DISCRETE_STATES)?;
-        let info = self.model.new_discrete_states().map_err(|e| self.error(F, &e))?;
+        let info = self
+            .model
+            .new_discrete_states()
+            .map_err(|e| self.error(F, &e))?;
         if let Some(t) = info.next_event_time
             && !t.is_finite()
         {

@@ -86,8 +86,13 @@ pub mod allowed {
     ]);
     pub const GET_CONTINUOUS_STATES: u16 = GET_EVENT_INDICATORS;
     pub const GET_DERIVATIVES: u16 = mask(&[EventMode, ContinuousTimeMode, Terminated, Error]);
-    pub const GET_NOMINALS: u16 =
-        mask(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const GET_NOMINALS: u16 = mask(&[
+        Instantiated,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]);
 }
 
 /// The interface an instance was instantiated for (fmi2Instantiate's fmuType).

@@ -1,4 +1,5 @@
-//! A generic FMI 2.0 Co-Simulation adapter. A model implements [`Model`] (its variable table,
+//! A generic FMI 2.0 Co-Simulation adapter, with Model Exchange for a model that also implements
+//! [`ContinuousModel`]. A model implements [`Model`] (its variable table,
 //! how to store and compute values); the adapter does the rest: the standard's state machine,
 //! pointer, value-reference, type, range and permission checks, logging, FMU states and their
 //! serialized form, and the handle registry that turns a stale or foreign `fmi2Component` into
@@ -7,7 +8,8 @@
 //! One invocation in the model's crate exports every `fmi2*` function of the C API:
 //!
 //! ```ignore
-//! fmi2_export::export_fmi2!(MyModel);
+//! fmi2_export::export_fmi2!(MyModel);                 // Co-Simulation
+//! fmi2_export::export_fmi2!(MyModel, model_exchange); // and Model Exchange
 //! ```
 //!
 //! Layers: [`abi`] (the generic functions behind the exported symbols, the callbacks and the

@@ -1,8 +1,12 @@
 //! The adapter drives a model other than HPIS: a one-state model `x' = k (u - x)`, exported with
-//! `export_fmi2!` into this test binary and called through `FUNCTIONS` as an in-process master.
+//! `export_fmi2!(Tiny, model_exchange)` into this test binary and called through `FUNCTIONS`
+//! and `ME_FUNCTIONS` as an in-process master, in Co-Simulation and in Model Exchange.
 
 use fmi2_export::sys::{self, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status};
-use fmi2_export::{Causality, Failure, FmiType, Initial, Kind, Model, Phase, VarInfo, Variability};
+use fmi2_export::{
+    Causality, ContinuousModel, EventInfo, Failure, FmiType, Initial, Kind, Model, Phase, VarInfo,
+    Variability,
+};
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::Mutex;
@@ -16,6 +20,9 @@ pub struct Tiny {
     t: f64,
     /// do_step panics: a model bug, to see it become fmi2Fatal.
     fault: bool,
+    /// Model Exchange: crossings of x = 1/2 handled at events (event indicator x - 1/2).
+    crossings: u32,
+    above: bool,
 }
 
 const ANY: Kind = Kind::Real {
@@ -74,6 +81,7 @@ impl Model for Tiny {
     const MODEL_IDENTIFIER: &'static str = "tiny";
     const STATE_MAGIC: [u8; 8] = *b"TINY-FMU";
     const LOG_CATEGORIES: &'static [&'static str] = &["logStatusError", "logStatusFatal"];
+    const MODEL_EXCHANGE: bool = true;
 
     fn variables() -> &'static [VarInfo] {
         &VARIABLES
@@ -91,6 +99,8 @@ impl Model for Tiny {
             x: 0.0,
             t: 0.0,
             fault: false,
+            crossings: 0,
+            above: false,
         }
     }
     fn get_real(&mut self, vr: u32, _: Phase) -> Result<f64, Failure> {
@@ -150,7 +160,47 @@ impl Model for Tiny {
     }
 }
 
-fmi2_export::export_fmi2!(Tiny);
+impl ContinuousModel for Tiny {
+    const STATES: usize = 1;
+    const EVENT_INDICATORS: usize = 1;
+
+    fn set_time(&mut self, t: f64) -> Result<(), Failure> {
+        self.t = t;
+        Ok(())
+    }
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Failure> {
+        self.x = x[0];
+        Ok(())
+    }
+    fn continuous_states(&self, x: &mut [f64]) {
+        x[0] = self.x;
+    }
+    fn nominals(&self, x: &mut [f64]) {
+        x[0] = 1.0;
+    }
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), Failure> {
+        assert!(!self.fault, "deliberate fault");
+        dx[0] = self.k * (self.u - self.x);
+        Ok(())
+    }
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), Failure> {
+        z[0] = self.x - 0.5;
+        Ok(())
+    }
+    fn new_discrete_states(&mut self) -> Result<EventInfo, Failure> {
+        let above = self.x > 0.5;
+        if above != self.above {
+            self.crossings += 1;
+            self.above = above;
+        }
+        Ok(EventInfo::default())
+    }
+    fn completed_integrator_step(&mut self) -> Result<bool, Failure> {
+        Ok((self.x > 0.5) != self.above)
+    }
+}
+
+fmi2_export::export_fmi2!(Tiny, model_exchange);
 
 // ------------------------------------------------------------------------ a minimal master
 
@@ -189,6 +239,9 @@ struct Fmu {
 
 impl Fmu {
     fn new() -> Fmu {
+        Fmu::instantiate(sys::fmi2CoSimulation)
+    }
+    fn instantiate(kind: sys::fmi2Type) -> Fmu {
         let sink = Box::new(Sink {
             header: sys::logger::EnvHeader { forward },
             lines: Mutex::new(Vec::new()),
@@ -203,7 +256,7 @@ impl Fmu {
         let c = unsafe {
             (FUNCTIONS.fmi2Instantiate)(
                 c"t".as_ptr(),
-                sys::fmi2CoSimulation,
+                kind,
                 c"{tiny-1}".as_ptr(),
                 std::ptr::null(),
                 &*callbacks,
@@ -358,5 +411,235 @@ fn an_illegal_call_is_refused_and_a_panic_becomes_fatal() {
         unsafe { (FUNCTIONS.fmi2Reset)(g.c) },
         sys::fmi2Error,
         "only fmi2FreeInstance is left"
+    );
+}
+
+// ------------------------------------------------------------------------ Model Exchange
+
+fn derivatives(f: &Fmu) -> (fmi2Status, f64) {
+    let mut dx = f64::NAN;
+    let s = unsafe { (ME_FUNCTIONS.fmi2GetDerivatives)(f.c, &mut dx, 1) };
+    (s, dx)
+}
+
+/// Explicit Euler through the C functions, as an importer's integrator would, with event
+/// handling at each completed step.
+#[test]
+fn model_exchange_integrates_and_handles_events() {
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    assert_eq!(f.set(2, 1.0), sys::fmi2OK);
+    f.start();
+    let mut info = sys::fmi2EventInfo::default();
+    unsafe {
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2NewDiscreteStates)(f.c, &mut info),
+            sys::fmi2OK
+        );
+        assert_eq!(info.newDiscreteStatesNeeded, 0);
+        assert_eq!(info.nextEventTimeDefined, 0);
+        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
+    }
+    let (h, n) = (1e-3, 1000);
+    let mut x = 0.0;
+    let mut events = 0;
+    for k in 0..n {
+        let (s, dx) = derivatives(&f);
+        assert_eq!(s, sys::fmi2OK);
+        assert_eq!(dx, 2.0 * (1.0 - x));
+        x += h * dx;
+        let t = (k + 1) as f64 * h;
+        let (mut enter, mut terminate) = (0, 0);
+        unsafe {
+            assert_eq!((ME_FUNCTIONS.fmi2SetTime)(f.c, t), sys::fmi2OK);
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 1),
+                sys::fmi2OK
+            );
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2CompletedIntegratorStep)(f.c, 1, &mut enter, &mut terminate),
+                sys::fmi2OK
+            );
+            if enter != 0 {
+                events += 1;
+                assert_eq!((ME_FUNCTIONS.fmi2EnterEventMode)(f.c), sys::fmi2OK);
+                assert_eq!(
+                    (ME_FUNCTIONS.fmi2NewDiscreteStates)(f.c, &mut info),
+                    sys::fmi2OK
+                );
+                assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
+            }
+        }
+        assert_eq!(terminate, 0);
+    }
+    // x(1) of Euler with h = 1e-3 against the exact 1 - exp(-2): first order.
+    assert!(
+        (f.get(3) - (1.0 - (-2.0f64).exp())).abs() < 2e-3,
+        "{}",
+        f.get(3)
+    );
+    assert_eq!(f.get(3), x);
+    assert_eq!(events, 1, "x crosses 1/2 once");
+    let mut z = f64::NAN;
+    let mut xs = f64::NAN;
+    unsafe {
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2GetEventIndicators)(f.c, &mut z, 1),
+            sys::fmi2OK
+        );
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2GetContinuousStates)(f.c, &mut xs, 1),
+            sys::fmi2OK
+        );
+        assert_eq!((FUNCTIONS.fmi2Terminate)(f.c), sys::fmi2OK);
+    }
+    assert_eq!(z, x - 0.5);
+    assert_eq!(xs, x);
+}
+
+#[test]
+fn model_exchange_refuses_what_the_standard_does_not_allow() {
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    let mut x = 0.25;
+    unsafe {
+        // EventMode: no continuous states yet, no Co-Simulation step.
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 1),
+            sys::fmi2Error
+        );
+        assert!(
+            f.last_log()
+                .contains("fmi2SetContinuousStates is not allowed in state EventMode"),
+            "{}",
+            f.last_log()
+        );
+    }
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    assert_eq!(f.step(0.0, 0.1), sys::fmi2Error);
+    assert!(
+        f.last_log().contains(
+            "fmi2DoStep is a Co-Simulation function, and this instance was instantiated for Model Exchange"
+        ),
+        "{}",
+        f.last_log()
+    );
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    unsafe {
+        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 2),
+            sys::fmi2Error
+        );
+        assert!(
+            f.last_log().contains("nx = 2 refused: this model has 1"),
+            "{}",
+            f.last_log()
+        );
+    }
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    unsafe {
+        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
+        x = f64::NAN;
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 1),
+            sys::fmi2Error
+        );
+        assert!(
+            f.last_log().contains("x[0] = NaN refused"),
+            "{}",
+            f.last_log()
+        );
+    }
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    unsafe {
+        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
+    }
+    assert_eq!(f.set(2, 0.5), sys::fmi2OK, "u is a continuous-time input");
+    assert_eq!(
+        f.set(0, 3.0),
+        sys::fmi2Error,
+        "k is tunable, but only in EventMode"
+    );
+    assert!(
+        f.last_log().contains("set it in EventMode"),
+        "{}",
+        f.last_log()
+    );
+    unsafe {
+        assert_eq!(
+            (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, std::ptr::null(), 1),
+            sys::fmi2Error
+        );
+    }
+    assert!(f.last_log().contains("x is NULL"), "{}", f.last_log());
+
+    // A Co-Simulation instance has no Model Exchange functions.
+    let cs = Fmu::new();
+    cs.start();
+    let (s, _) = derivatives(&cs);
+    assert_eq!(s, sys::fmi2Error);
+    assert!(
+        cs.last_log().contains("fmi2GetDerivatives is a Model Exchange function, and this instance was instantiated for Co-Simulation"),
+        "{}",
+        cs.last_log()
+    );
+}
+
+#[test]
+fn a_co_simulation_state_is_refused_by_a_model_exchange_instance() {
+    let cs = Fmu::new();
+    cs.start();
+    let mut s: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0;
+    unsafe {
+        assert_eq!((FUNCTIONS.fmi2GetFMUstate)(cs.c, &mut s), sys::fmi2OK);
+        assert_eq!(
+            (FUNCTIONS.fmi2SerializedFMUstateSize)(cs.c, s, &mut size),
+            sys::fmi2OK
+        );
+    }
+    let mut bytes = vec![0 as c_char; size];
+    unsafe {
+        assert_eq!(
+            (FUNCTIONS.fmi2SerializeFMUstate)(cs.c, s, bytes.as_mut_ptr(), size),
+            sys::fmi2OK
+        );
+    }
+    let me = Fmu::instantiate(sys::fmi2ModelExchange);
+    me.start();
+    let mut back: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(
+            (FUNCTIONS.fmi2DeSerializeFMUstate)(me.c, bytes.as_ptr(), size, &mut back),
+            sys::fmi2OK
+        );
+        assert_eq!((FUNCTIONS.fmi2SetFMUstate)(me.c, back), sys::fmi2Error);
+    }
+    assert!(
+        me.last_log().contains("taken in StepComplete"),
+        "{}",
+        me.last_log()
+    );
+}
+
+#[test]
+fn model_exchange_turns_a_panic_into_fatal() {
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    assert_eq!(
+        unsafe { (FUNCTIONS.fmi2SetBoolean)(f.c, &4, 1, &1) },
+        sys::fmi2OK
+    );
+    f.start();
+    unsafe { assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK) };
+    let (s, _) = derivatives(&f);
+    assert_eq!(s, sys::fmi2Fatal);
+    assert!(
+        f.last_log().contains("deliberate fault"),
+        "{}",
+        f.last_log()
     );
 }

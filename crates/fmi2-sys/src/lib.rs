@@ -217,6 +217,67 @@ pub type fmi2GetIntegerStatusTYPE = fmi2GetStatusTYPE<fmi2Integer>;
 pub type fmi2GetBooleanStatusTYPE = fmi2GetStatusTYPE<fmi2Boolean>;
 pub type fmi2GetStringStatusTYPE = fmi2GetStatusTYPE<fmi2String>;
 
+// ------------------------------------------------------------------ Model Exchange
+
+/// What fmi2NewDiscreteStates fills in (FMI 2.0, section 3.2.2).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}
+
+pub type fmi2EnterEventModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+pub type fmi2NewDiscreteStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
+pub type fmi2EnterContinuousTimeModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+pub type fmi2CompletedIntegratorStepTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    *mut fmi2Boolean,
+    *mut fmi2Boolean,
+) -> fmi2Status;
+pub type fmi2SetTimeTYPE = unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2Status;
+pub type fmi2SetContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status;
+/// fmi2GetDerivatives, fmi2GetEventIndicators, fmi2GetContinuousStates and
+/// fmi2GetNominalsOfContinuousStates share this signature.
+pub type fmi2GetRealVectorTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+
+/// The functions a Model Exchange FMU exports beyond the common ones, named as in C.
+#[derive(Clone, Copy)]
+pub struct Fmi2ModelExchangeFunctions {
+    pub fmi2EnterEventMode: fmi2EnterEventModeTYPE,
+    pub fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE,
+    pub fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE,
+    pub fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE,
+    pub fmi2SetTime: fmi2SetTimeTYPE,
+    pub fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE,
+    pub fmi2GetDerivatives: fmi2GetRealVectorTYPE,
+    pub fmi2GetEventIndicators: fmi2GetRealVectorTYPE,
+    pub fmi2GetContinuousStates: fmi2GetRealVectorTYPE,
+    pub fmi2GetNominalsOfContinuousStates: fmi2GetRealVectorTYPE,
+}
+
+/// The names of the fields of [`Fmi2ModelExchangeFunctions`], in order.
+pub const MODEL_EXCHANGE_FUNCTIONS: &[&str] = &[
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
+
 // ------------------------------------------------------------------ the function table
 
 macro_rules! functions {

@@ -10,8 +10,62 @@
 /// ```ignore
 /// fmi2_export::export_fmi2!(MyModel);
 /// ```
+///
+/// A [`ContinuousModel`](crate::ContinuousModel) also exports the Model Exchange functions, and
+/// `pub const ME_FUNCTIONS: Fmi2ModelExchangeFunctions`:
+///
+/// ```ignore
+/// fmi2_export::export_fmi2!(MyModel, model_exchange);
+/// ```
 #[macro_export]
 macro_rules! export_fmi2 {
+    ($model:ty, model_exchange) => {
+        $crate::export_fmi2!($model);
+        $crate::__export_fmi2_model_exchange! { $model;
+            fmi2EnterEventMode = enter_event_mode(c: $crate::sys::fmi2Component);
+            fmi2NewDiscreteStates = new_discrete_states(
+                c: $crate::sys::fmi2Component,
+                event_info: *mut $crate::sys::fmi2EventInfo,
+            );
+            fmi2EnterContinuousTimeMode = enter_continuous_time_mode(c: $crate::sys::fmi2Component);
+            fmi2CompletedIntegratorStep = completed_integrator_step(
+                c: $crate::sys::fmi2Component,
+                no_set_fmu_state_prior_to_current_point: $crate::sys::fmi2Boolean,
+                enter_event_mode: *mut $crate::sys::fmi2Boolean,
+                terminate_simulation: *mut $crate::sys::fmi2Boolean,
+            );
+            fmi2SetTime = set_time(c: $crate::sys::fmi2Component, time: $crate::sys::fmi2Real);
+            fmi2SetContinuousStates = set_continuous_states(
+                c: $crate::sys::fmi2Component,
+                x: *const $crate::sys::fmi2Real,
+                nx: usize,
+            );
+            fmi2GetDerivatives = get_derivatives(
+                c: $crate::sys::fmi2Component,
+                derivatives: *mut $crate::sys::fmi2Real,
+                nx: usize,
+            );
+            fmi2GetEventIndicators = get_event_indicators(
+                c: $crate::sys::fmi2Component,
+                event_indicators: *mut $crate::sys::fmi2Real,
+                ni: usize,
+            );
+            fmi2GetContinuousStates = get_continuous_states(
+                c: $crate::sys::fmi2Component,
+                x: *mut $crate::sys::fmi2Real,
+                nx: usize,
+            );
+            fmi2GetNominalsOfContinuousStates = get_nominals_of_continuous_states(
+                c: $crate::sys::fmi2Component,
+                x_nominal: *mut $crate::sys::fmi2Real,
+                nx: usize,
+            );
+        }
+        const _: () = assert!(
+            <$model as $crate::Model>::MODEL_EXCHANGE,
+            "a model exported with model_exchange must set Model::MODEL_EXCHANGE = true"
+        );
+    };
     ($model:ty) => {
         /// `fmi2GetTypesPlatform` of FMI 2.0.
         ///
@@ -226,5 +280,28 @@ macro_rules! __export_fmi2_functions {
             fmi2GetVersion,
             $($cname,)*
         };
+    };
+}
+
+/// The Model Exchange shells of [`export_fmi2!`](crate::export_fmi2) and `ME_FUNCTIONS`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_fmi2_model_exchange {
+    ($model:ty; $($cname:ident = $fname:ident($($arg:ident: $ty:ty),* $(,)?);)*) => {
+        $(
+            #[doc = concat!("`", stringify!($cname), "` of FMI 2.0 (Model Exchange), for the model.")]
+            ///
+            /// # Safety
+            /// The FMI 2.0 contract of this function (see `fmi2_export::abi`).
+            #[allow(non_snake_case)]
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $cname($($arg: $ty),*) -> $crate::sys::fmi2Status {
+                unsafe { $crate::abi::exchange::$fname::<$model>($($arg),*) }
+            }
+        )*
+
+        /// Every exported Model Exchange function, for a master in the same process.
+        pub const ME_FUNCTIONS: $crate::sys::Fmi2ModelExchangeFunctions =
+            $crate::sys::Fmi2ModelExchangeFunctions { $($cname,)* };
     };
 }
