@@ -109,56 +109,62 @@ impl<M: ContinuousModel> Instance<M> {
         }
     }
 
+    /// The checks of the four calls that fill a vector: the state, then its length.
+    fn vector_call(
+        &mut self,
+        function: &str,
+        mask: u16,
+        what: &str,
+        n: usize,
+        want: usize,
+    ) -> Result<(), Status> {
+        self.check_in(function, ME, mask)?;
+        self.length(function, what, n, want)
+    }
+
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
         const F: &str = "fmi2GetContinuousStates";
-        if let Err(s) = self
-            .check_in(F, ME, allowed::GET_CONTINUOUS_STATES)
-            .and_then(|()| self.length(F, "nx", x.len(), M::STATES))
-        {
-            return s;
+        match self.vector_call(F, allowed::GET_CONTINUOUS_STATES, "nx", x.len(), M::STATES) {
+            Ok(()) => {
+                self.model.continuous_states(x);
+                Status::Ok
+            }
+            Err(s) => s,
         }
-        self.model.continuous_states(x);
-        Status::Ok
     }
 
     pub fn get_nominals(&mut self, x: &mut [f64]) -> Status {
         const F: &str = "fmi2GetNominalsOfContinuousStates";
-        if let Err(s) = self
-            .check_in(F, ME, allowed::GET_NOMINALS)
-            .and_then(|()| self.length(F, "nx", x.len(), M::STATES))
-        {
-            return s;
+        match self.vector_call(F, allowed::GET_NOMINALS, "nx", x.len(), M::STATES) {
+            Ok(()) => {
+                self.model.nominals(x);
+                Status::Ok
+            }
+            Err(s) => s,
         }
-        self.model.nominals(x);
-        Status::Ok
     }
 
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
         const F: &str = "fmi2GetDerivatives";
-        if let Err(s) = self
-            .check_in(F, ME, allowed::GET_DERIVATIVES)
-            .and_then(|()| self.length(F, "nx", dx.len(), M::STATES))
-        {
+        if let Err(s) = self.vector_call(F, allowed::GET_DERIVATIVES, "nx", dx.len(), M::STATES) {
             return s;
         }
-        if let Err(e) = self.model.derivatives(dx) {
-            return self.error(F, &e);
+        match self.model.derivatives(dx) {
+            Ok(()) => self.finite(F, "derivative", dx),
+            Err(e) => self.error(F, &e),
         }
-        self.finite(F, "derivative", dx)
     }
 
     pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Status {
         const F: &str = "fmi2GetEventIndicators";
-        if let Err(s) = self
-            .check_in(F, ME, allowed::GET_EVENT_INDICATORS)
-            .and_then(|()| self.length(F, "ni", z.len(), M::EVENT_INDICATORS))
-        {
+        let n = M::EVENT_INDICATORS;
+        if let Err(s) = self.vector_call(F, allowed::GET_EVENT_INDICATORS, "ni", z.len(), n) {
             return s;
         }
-        if let Err(e) = self.model.event_indicators(z) {
-            return self.error(F, &e);
+        match self.model.event_indicators(z) {
+            Ok(()) => self.finite(F, "event indicator", z),
+            Err(e) => self.error(F, &e),
         }
-        self.finite(F, "event indicator", z)
     }
 
     /// The FMU never hands out NaN: a non-finite result is an error naming its index.

@@ -416,6 +416,17 @@ fn an_illegal_call_is_refused_and_a_panic_becomes_fatal() {
 
 // ------------------------------------------------------------------------ Model Exchange
 
+/// A Model Exchange instance, initialized, in ContinuousTimeMode.
+fn in_continuous_time() -> Fmu {
+    let f = Fmu::instantiate(sys::fmi2ModelExchange);
+    f.start();
+    assert_eq!(
+        unsafe { (ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c) },
+        sys::fmi2OK
+    );
+    f
+}
+
 fn derivatives(f: &Fmu) -> (fmi2Status, f64) {
     let mut dx = f64::NAN;
     let s = unsafe { (ME_FUNCTIONS.fmi2GetDerivatives)(f.c, &mut dx, 1) };
@@ -524,10 +535,8 @@ fn model_exchange_refuses_what_the_standard_does_not_allow() {
         "{}",
         f.last_log()
     );
-    let f = Fmu::instantiate(sys::fmi2ModelExchange);
-    f.start();
+    let f = in_continuous_time();
     unsafe {
-        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
         assert_eq!(
             (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 2),
             sys::fmi2Error
@@ -538,10 +547,8 @@ fn model_exchange_refuses_what_the_standard_does_not_allow() {
             f.last_log()
         );
     }
-    let f = Fmu::instantiate(sys::fmi2ModelExchange);
-    f.start();
+    let f = in_continuous_time();
     unsafe {
-        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
         x = f64::NAN;
         assert_eq!(
             (ME_FUNCTIONS.fmi2SetContinuousStates)(f.c, &x, 1),
@@ -553,11 +560,7 @@ fn model_exchange_refuses_what_the_standard_does_not_allow() {
             f.last_log()
         );
     }
-    let f = Fmu::instantiate(sys::fmi2ModelExchange);
-    f.start();
-    unsafe {
-        assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(f.c), sys::fmi2OK);
-    }
+    let f = in_continuous_time();
     assert_eq!(f.set(2, 0.5), sys::fmi2OK, "u is a continuous-time input");
     assert_eq!(
         f.set(0, 3.0),
