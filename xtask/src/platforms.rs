@@ -95,9 +95,19 @@ fn debian(dir: &std::path::Path) -> Result<(), String> {
     if dir.exists() {
         std::fs::remove_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    run(Command::new(toolchain::DEBOOTSTRAP.program)
-        .args(["--variant=minbase", DEBIAN_SUITE])
-        .arg(dir)
-        .arg("http://deb.debian.org/debian"))?;
+    // Twice: a download from the Debian mirror can fail once for reasons of its own.
+    let mut last = Ok(());
+    for _ in 0..2 {
+        last = run(Command::new(toolchain::DEBOOTSTRAP.program)
+            .args(["--variant=minbase", DEBIAN_SUITE])
+            .arg(dir)
+            .arg("http://deb.debian.org/debian"));
+        if last.is_ok() {
+            break;
+        }
+        // What a failed run left (if anything) is not a tree to keep.
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    last?;
     std::fs::write(&done, "").map_err(|e| format!("{}: {e}", done.display()))
 }
