@@ -17,12 +17,12 @@ impl Built {
         let dir = self
             .out_dir
             .as_ref()
-            .ok_or("cargo reported no build-script output for hpis")?;
+            .ok_or("cargo reported no build-script output for the package")?;
         Ok(dir.join(name))
     }
 }
 
-/// The builds of the `hpis` cdylib.
+/// The builds of an FMU's cdylib (`hpis`, and the test FMU `bump-road`).
 #[derive(Clone, Copy)]
 enum Build {
     /// A debug build for this machine, for the generated tables only.
@@ -62,7 +62,7 @@ fn cargo_build(build: Build, package: &str) -> Result<Built, String> {
             cmd
         }
         Build::Win64 => {
-            toolchain::ensure(&toolchain::MINGW)?;
+            toolchain::ensure(&[&toolchain::MINGW])?;
             toolchain::ensure_rust_target(toolchain::WIN64)?;
             let mut cmd = Command::new(&cargo);
             cmd.args(["build", "--target", toolchain::WIN64]);
@@ -108,9 +108,8 @@ fn cargo_build(build: Build, package: &str) -> Result<Built, String> {
             }
             Some("build-script-executed")
                 if msg["package_id"].as_str().is_some_and(|id| {
-                    id.contains(&format!("{package}#"))
-                        || id.contains("/main#")
-                        || id.contains(&format!("{package}@"))
+                    // `path+file:///…/hpis#0.1.0`, or `…/dir#hpis@0.1.0` in a folder named otherwise
+                    id.contains(&format!("{package}#")) || id.contains(&format!("{package}@"))
                 }) =>
             {
                 out_dir = msg["out_dir"].as_str().map(PathBuf::from);

@@ -11,14 +11,12 @@ use std::process::Command;
 
 /// Builds the programs and returns their folder.
 pub fn build() -> Result<PathBuf, String> {
-    for tool in [
+    toolchain::ensure(&[
         &toolchain::MINGW,
         &toolchain::WINE,
         &toolchain::OBJDUMP,
         &toolchain::DEBOOTSTRAP,
-    ] {
-        toolchain::ensure(tool)?;
-    }
+    ])?;
     toolchain::ensure_rust_target(toolchain::WIN64)?;
     let dir = root().join("target").join("platform-tests");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;

@@ -59,22 +59,33 @@ fn is_root() -> bool {
         .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
 }
 
-/// Makes sure `tool.program` runs, installing its packages with apt-get if it does not.
-pub fn ensure(tool: &Tool) -> Result<(), String> {
-    if found(tool.program) {
+/// Makes sure every tool's program runs, installing the packages of the missing ones with
+/// one apt-get call.
+pub fn ensure(tools: &[&Tool]) -> Result<(), String> {
+    let missing: Vec<&Tool> = tools
+        .iter()
+        .copied()
+        .filter(|t| !found(t.program))
+        .collect();
+    if missing.is_empty() {
         return Ok(());
     }
-    let wanted = tool.packages.join(" ");
+    let what = missing
+        .iter()
+        .map(|t| format!("{} ({})", t.program, t.purpose))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let packages: Vec<&str> = missing
+        .iter()
+        .flat_map(|t| t.packages.iter().copied())
+        .collect();
+    let wanted = packages.join(" ");
     if !(found("apt-get") && is_root()) {
         return Err(format!(
-            "{} ({}) is missing: install Debian's {wanted} (apt-get install {wanted})",
-            tool.program, tool.purpose
+            "missing: {what}; install Debian's {wanted} (apt-get install {wanted})"
         ));
     }
-    eprintln!(
-        "xtask: {} ({}) is missing; installing {wanted}",
-        tool.program, tool.purpose
-    );
+    eprintln!("xtask: missing: {what}; installing {wanted}");
     let apt = |args: &[&str]| {
         let mut cmd = Command::new("apt-get");
         cmd.env("DEBIAN_FRONTEND", "noninteractive").args(args);
@@ -82,14 +93,13 @@ pub fn ensure(tool: &Tool) -> Result<(), String> {
     };
     run(&mut apt(&["update", "-qq"]))?;
     let mut install = apt(&["install", "-y", "-qq", "--no-install-recommends"]);
-    run(install.args(tool.packages))?;
-    if found(tool.program) {
-        Ok(())
-    } else {
-        Err(format!(
+    run(install.args(&packages))?;
+    match missing.iter().find(|t| !found(t.program)) {
+        None => Ok(()),
+        Some(t) => Err(format!(
             "{} still does not run after installing {wanted}",
-            tool.program
-        ))
+            t.program
+        )),
     }
 }
 
