@@ -727,24 +727,6 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(F, allowed::FMU_STATE) {
             return s;
         }
-        let foreign = match self.interface {
-            Interface::CoSimulation => {
-                matches!(snap.fsm, FsmState::EventMode | FsmState::ContinuousTimeMode)
-            }
-            Interface::ModelExchange => matches!(
-                snap.fsm,
-                FsmState::StepComplete | FsmState::StepFailed | FsmState::StepCanceled
-            ),
-        };
-        if foreign {
-            let msg = format!(
-                "refused: the state was taken in {} by an instance of the other interface, and \
-                 this one is a {} instance",
-                snap.fsm.name(),
-                self.interface.name()
-            );
-            return self.error(F, &msg);
-        }
         self.model = snap.model.clone();
         self.time = snap.time;
         self.start_time = snap.start_time;
@@ -766,6 +748,29 @@ impl<M: Model> Instance<M> {
             state::decode::<M>(bytes).map_err(|e| self.error(F, &format!("refused: {e}")))?;
         if matches!(snap.fsm, FsmState::Fatal) {
             return Err(self.error(F, "refused: the state was taken in the Fatal state"));
+        }
+        // Only deserialized bytes can come from the other interface: a state this instance
+        // took is always its own.
+        let foreign = match self.interface {
+            Interface::CoSimulation => {
+                matches!(snap.fsm, FsmState::EventMode | FsmState::ContinuousTimeMode)
+            }
+            Interface::ModelExchange => matches!(
+                snap.fsm,
+                FsmState::StepComplete | FsmState::StepFailed | FsmState::StepCanceled
+            ),
+        };
+        if foreign {
+            let msg = format!(
+                "refused: the state was taken in {} by a {} instance, and this one is a {} instance",
+                snap.fsm.name(),
+                match self.interface {
+                    Interface::CoSimulation => Interface::ModelExchange.name(),
+                    Interface::ModelExchange => Interface::CoSimulation.name(),
+                },
+                self.interface.name()
+            );
+            return Err(self.error(F, &msg));
         }
         if !(snap.time.is_finite()
             && snap.start_time.is_finite()

@@ -592,41 +592,54 @@ fn model_exchange_refuses_what_the_standard_does_not_allow() {
     );
 }
 
-#[test]
-fn a_co_simulation_state_is_refused_by_a_model_exchange_instance() {
-    let cs = Fmu::new();
-    cs.start();
+/// The serialized FMU state of `f` now.
+fn serialized(f: &Fmu) -> Vec<c_char> {
     let mut s: fmi2FMUstate = std::ptr::null_mut();
     let mut size = 0;
     unsafe {
-        assert_eq!((FUNCTIONS.fmi2GetFMUstate)(cs.c, &mut s), sys::fmi2OK);
+        assert_eq!((FUNCTIONS.fmi2GetFMUstate)(f.c, &mut s), sys::fmi2OK);
         assert_eq!(
-            (FUNCTIONS.fmi2SerializedFMUstateSize)(cs.c, s, &mut size),
+            (FUNCTIONS.fmi2SerializedFMUstateSize)(f.c, s, &mut size),
             sys::fmi2OK
         );
     }
     let mut bytes = vec![0 as c_char; size];
     unsafe {
         assert_eq!(
-            (FUNCTIONS.fmi2SerializeFMUstate)(cs.c, s, bytes.as_mut_ptr(), size),
+            (FUNCTIONS.fmi2SerializeFMUstate)(f.c, s, bytes.as_mut_ptr(), size),
             sys::fmi2OK
         );
     }
-    let me = Fmu::instantiate(sys::fmi2ModelExchange);
-    me.start();
-    let mut back: fmi2FMUstate = std::ptr::null_mut();
-    unsafe {
-        assert_eq!(
-            (FUNCTIONS.fmi2DeSerializeFMUstate)(me.c, bytes.as_ptr(), size, &mut back),
-            sys::fmi2OK
-        );
-        assert_eq!((FUNCTIONS.fmi2SetFMUstate)(me.c, back), sys::fmi2Error);
+    bytes
+}
+
+/// A state of one interface is refused by an instance of the other when it is deserialized,
+/// so that every state fmi2DeSerializeFMUstate accepts can be set.
+#[test]
+fn a_state_of_the_other_interface_is_refused() {
+    let cs = Fmu::new();
+    cs.start();
+    let me = in_continuous_time();
+    for (bytes, to, taken) in [
+        (
+            serialized(&cs),
+            &me,
+            "taken in StepComplete by a Co-Simulation instance, and this one is a Model Exchange instance",
+        ),
+        (
+            serialized(&me),
+            &cs,
+            "taken in ContinuousTimeMode by a Model Exchange instance, and this one is a Co-Simulation instance",
+        ),
+    ] {
+        let mut back: fmi2FMUstate = std::ptr::null_mut();
+        let status = unsafe {
+            (FUNCTIONS.fmi2DeSerializeFMUstate)(to.c, bytes.as_ptr(), bytes.len(), &mut back)
+        };
+        assert_eq!(status, sys::fmi2Error);
+        assert!(back.is_null());
+        assert!(to.last_log().contains(taken), "{}", to.last_log());
     }
-    assert!(
-        me.last_log().contains("taken in StepComplete"),
-        "{}",
-        me.last_log()
-    );
 }
 
 #[test]
