@@ -5,8 +5,7 @@ mod common;
 
 use common::{Fmu, HPIS, RMS, Status, max_rel, rms, status};
 use fmi2_test_master::sys::{
-    fmi2CallbackFunctions, fmi2CoSimulation, fmi2FMUstate, fmi2LastSuccessfulTime,
-    fmi2ModelExchange, fmi2Terminated,
+    fmi2CallbackFunctions, fmi2CoSimulation, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2Terminated,
 };
 use fmi2_test_master::{Sink, alloc};
 use hpis::fmi::*;
@@ -54,8 +53,8 @@ fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
     let guid = std::ffi::CString::new(GUID).unwrap();
     let c = unsafe {
         fmi2Instantiate(
-            c"me".as_ptr(),
-            fmi2ModelExchange,
+            c"neither".as_ptr(),
+            7,
             guid.as_ptr(),
             std::ptr::null(),
             &cb,
@@ -64,7 +63,11 @@ fn wrong_guid_and_wrong_type_are_refused_with_a_reason() {
         )
     };
     assert!(c.is_null());
-    assert!(sink.take_log().iter().any(|l| l.contains("Co-Simulation")));
+    assert!(
+        sink.take_log()
+            .iter()
+            .any(|l| l.contains("fmuType = 7 refused"))
+    );
     // NULL callbacks: refused, and nothing to log to.
     let c = unsafe {
         fmi2Instantiate(

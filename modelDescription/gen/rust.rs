@@ -219,6 +219,57 @@ fn kind(t: &Table, v: &Var) -> String {
     }
 }
 
+/// `der(z3)` -> `DER_Z3`: a variable name as a Rust constant.
+fn const_name(name: &str) -> String {
+    let c: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_uppercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    c.trim_end_matches('_').to_string()
+}
+
+/// A continuous state or its derivative: its value comes from the simulation, not a struct.
+fn is_state(v: &Var) -> bool {
+    v.bind.starts_with("x.") || v.bind.starts_with("dx.")
+}
+
+/// The sizes of Model Exchange and the value references of the states and derivatives.
+fn states(t: &Table, r: &mut String) {
+    let n = t.states().len();
+    writeln!(r, "\n/// The number of continuous states.").unwrap();
+    writeln!(r, "pub const NUMBER_OF_STATES: usize = {n};").unwrap();
+    writeln!(r, "/// numberOfEventIndicators.").unwrap();
+    writeln!(
+        r,
+        "pub const NUMBER_OF_EVENT_INDICATORS: usize = {};",
+        t.model.event_indicators
+    )
+    .unwrap();
+    for (prefix, what, f) in [
+        ("x.", "continuous state", "state_of"),
+        ("dx.", "state derivative", "derivative_of"),
+    ] {
+        writeln!(r, "/// The index of the {what} with this value reference.").unwrap();
+        writeln!(
+            r,
+            "pub fn {f}(vr: u32) -> Option<usize> {{\n    match vr {{"
+        )
+        .unwrap();
+        for v in &t.var {
+            if let Some(k) = v.bind.strip_prefix(prefix) {
+                writeln!(r, "        {} => Some({k}),", v.vr).unwrap();
+            }
+        }
+        *r += "        _ => None,\n    }\n}\n";
+    }
+}
+
 fn camel(s: &str) -> String {
     let mut c = s.chars();
     match c.next() {
@@ -317,7 +368,7 @@ pub fn binding(t: &Table, guid: &str) -> String {
         )
         .unwrap();
         for v in &t.var {
-            if t.fmi_type(v) == fty && v.bind != "const" {
+            if t.fmi_type(v) == fty && v.bind != "const" && !is_state(v) {
                 let conv = if v.ty == "Enumeration" {
                     ".value()"
                 } else {
@@ -381,16 +432,11 @@ pub fn binding(t: &Table, guid: &str) -> String {
     }
     r += "        _ => None,\n    }\n}\n";
 
+    states(t, &mut r);
     r += "\n/// Value references by name, for code that names a variable.\npub mod vr {\n";
     for v in &t.var {
         writeln!(r, "    /// `{}`", v.name).unwrap();
-        writeln!(
-            r,
-            "    pub const {}: u32 = {};",
-            v.name.to_uppercase(),
-            v.vr
-        )
-        .unwrap();
+        writeln!(r, "    pub const {}: u32 = {};", const_name(&v.name), v.vr).unwrap();
     }
     r += "}\n";
     r

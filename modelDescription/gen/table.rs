@@ -25,6 +25,8 @@ pub struct ModelInfo {
     pub author: String,
     pub license: String,
     pub generation_tool: String,
+    /// Model Exchange's event indicators (numberOfEventIndicators).
+    pub event_indicators: u32,
 }
 
 #[derive(Debug, Deserialize)]
@@ -67,6 +69,8 @@ pub struct Var {
     #[serde(default)]
     pub positive: bool,
     pub unit: Option<String>,
+    /// For a state derivative: the name of its state.
+    pub derivative: Option<String>,
     pub bind: String,
     pub group: String,
     pub description: String,
@@ -149,6 +153,7 @@ impl Table {
                     | ("output", "constant", Some("exact"))
                     | ("output", "discrete" | "continuous", Some(_))
                     | ("local", "constant", Some("exact"))
+                    | ("local", "continuous", Some("calculated"))
             );
             if !legal {
                 return Err(at(format!(
@@ -186,6 +191,7 @@ impl Table {
                 }
             }
         }
+        self.check_states()?;
         for (name, e) in &self.enums {
             let mut seen = BTreeSet::new();
             for it in &e.items {
@@ -200,6 +206,63 @@ impl Table {
             return Err("DefaultExperiment: need 0 < step < stop - start".into());
         }
         Ok(())
+    }
+
+    /// The continuous states: `x.0 .. x.(n-1)` in table order, Reals, each with exactly one
+    /// derivative `dx.k` that names it.
+    fn check_states(&self) -> Result<(), String> {
+        let states = self.states();
+        for (k, v) in states.iter().enumerate() {
+            if v.bind != format!("x.{k}") || v.ty != "Real" || v.derivative.is_some() {
+                return Err(format!(
+                    "variable '{}': state {k} must be a Real bound to x.{k}, in order",
+                    v.name
+                ));
+            }
+        }
+        let ders: Vec<&Var> = self
+            .var
+            .iter()
+            .filter(|v| v.bind.starts_with("dx."))
+            .collect();
+        if ders.len() != states.len() {
+            return Err(format!(
+                "{} states but {} derivatives",
+                states.len(),
+                ders.len()
+            ));
+        }
+        for (k, d) in ders.iter().enumerate() {
+            let names_state = d.derivative.as_deref() == Some(states[k].name.as_str());
+            if d.bind != format!("dx.{k}") || d.ty != "Real" || !names_state {
+                return Err(format!(
+                    "variable '{}': derivative {k} must be a Real bound to dx.{k} with \
+                     derivative = \"{}\", in order",
+                    d.name, states[k].name
+                ));
+            }
+        }
+        if let Some(v) = self
+            .var
+            .iter()
+            .find(|v| v.derivative.is_some() && !v.bind.starts_with("dx."))
+        {
+            return Err(format!("variable '{}': only dx.N has `derivative`", v.name));
+        }
+        Ok(())
+    }
+
+    /// The continuous states, in order.
+    pub fn states(&self) -> Vec<&Var> {
+        self.var
+            .iter()
+            .filter(|v| v.bind.starts_with("x."))
+            .collect()
+    }
+
+    /// The 1-based index (in modelDescription order) of the variable named `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.var.iter().position(|v| v.name == name).map(|i| i + 1)
     }
 
     /// The FMI type element: Enumerations are accessed through the Integer functions, so they

@@ -38,8 +38,28 @@ pub fn model_description(t: &Table, guid: &str) -> String {
     attr(&mut x, "license", &m.license);
     attr(&mut x, "generationTool", &m.generation_tool);
     attr(&mut x, "variableNamingConvention", "flat");
-    attr(&mut x, "numberOfEventIndicators", "0");
+    attr(
+        &mut x,
+        "numberOfEventIndicators",
+        &m.event_indicators.to_string(),
+    );
     x += ">\n";
+
+    // Both interfaces share the one binary and its state format (the schema puts ME first).
+    x += "  <ModelExchange";
+    for (k, v) in [
+        ("modelIdentifier", m.identifier.as_str()),
+        ("needsExecutionTool", "false"),
+        ("completedIntegratorStepNotNeeded", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "false"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        ("providesDirectionalDerivative", "false"),
+    ] {
+        attr(&mut x, k, v);
+    }
+    x += "/>\n";
 
     // What the binary really does: see crates/fmi2-export/ (state machine, FMU state) and
     // src/fmi/ (input derivatives).
@@ -127,6 +147,10 @@ pub fn model_description(t: &Table, guid: &str) -> String {
         if let Some(e) = &v.enum_name {
             attr(&mut x, "declaredType", e);
         }
+        if let Some(state) = &v.derivative {
+            let index = t.index_of(state).expect("checked at load");
+            attr(&mut x, "derivative", &index.to_string());
+        }
         if let Some(u) = &v.unit {
             attr(&mut x, "unit", u);
         }
@@ -149,19 +173,27 @@ pub fn model_description(t: &Table, guid: &str) -> String {
     }
     x += "  </ModelVariables>\n";
 
-    // Outputs: every output. InitialUnknowns: outputs with initial approx/calculated and every
-    // calculated parameter, in index order. No dependencies attribute: "depends on all".
+    // Outputs: every output. Derivatives: every state derivative. InitialUnknowns: outputs with
+    // initial approx/calculated, every calculated parameter, and the states and derivatives
+    // (all calculated), in index order. No dependencies attribute: "depends on all".
     x += "  <ModelStructure>\n    <Outputs>\n";
     for (i, v) in t.var.iter().enumerate() {
         if v.causality == "output" {
             writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).expect("String");
         }
     }
-    x += "    </Outputs>\n    <InitialUnknowns>\n";
+    x += "    </Outputs>\n    <Derivatives>\n";
     for (i, v) in t.var.iter().enumerate() {
-        let out_calc = v.causality == "output"
-            && matches!(t.initial(v).as_deref(), Some("approx" | "calculated"));
-        if out_calc || v.causality == "calculatedParameter" {
+        if v.derivative.is_some() {
+            writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).expect("String");
+        }
+    }
+    x += "    </Derivatives>\n    <InitialUnknowns>\n";
+    for (i, v) in t.var.iter().enumerate() {
+        let calc = matches!(t.initial(v).as_deref(), Some("approx" | "calculated"));
+        let out_calc = v.causality == "output" && calc;
+        let state = v.bind.starts_with("x.") || v.bind.starts_with("dx.");
+        if out_calc || v.causality == "calculatedParameter" || state {
             writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).expect("String");
         }
     }

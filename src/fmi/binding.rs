@@ -10,8 +10,9 @@
 
 use super::generated::{self, vr};
 use crate::model::types::{Inputs, Outputs, Params, Statics};
+use crate::sim::continuous::{self, STATES};
 use crate::sim::{Event, Simulation};
-use fmi2_export::{Causality, Failure, FmiType, Model, Phase, VarInfo};
+use fmi2_export::{Causality, ContinuousModel, EventInfo, Failure, FmiType, Model, Phase, VarInfo};
 use serde::{Deserialize, Serialize};
 
 /// One HPIS instance's model data.
@@ -26,6 +27,8 @@ pub struct Hpis {
     sim: Option<Simulation>,
     /// From fmi2SetupExperiment: the road up to it is shared with the process's other runs.
     stop_time: Option<f64>,
+    /// Instantiated for Model Exchange: the simulation is integrated by the importer.
+    model_exchange: bool,
 }
 
 /// The most internal steps one fmi2DoStep may take: beyond it, a typo in the step size would
@@ -48,8 +51,11 @@ impl Hpis {
     #[inline(never)]
     fn build_sim(&mut self) -> Result<&mut Simulation, Failure> {
         if self.sim.is_none() {
-            let sim = Simulation::new(self.params.clone(), self.start_time, &self.inputs)
+            let mut sim = Simulation::new(self.params.clone(), self.start_time, &self.inputs)
                 .map_err(|e| e.to_string())?;
+            if self.model_exchange {
+                sim.begin_continuous();
+            }
             self.sim = Some(sim);
         }
         Ok(self.sim.as_mut().expect("just built"))
@@ -96,6 +102,7 @@ impl Model for Hpis {
     const LOG_CATEGORIES: &'static [&'static str] = generated::LOG_CATEGORIES;
     const TOLERANCE_IGNORED: Option<&'static str> =
         Some("this FMU integrates with the fixed step dt");
+    const MODEL_EXCHANGE: bool = true;
 
     fn variables() -> &'static [VarInfo] {
         generated::VARIABLES
@@ -118,10 +125,21 @@ impl Model for Hpis {
             start_time: 0.0,
             sim: None,
             stop_time: None,
+            model_exchange: false,
         }
     }
 
+    fn set_model_exchange(&mut self, model_exchange: bool) {
+        self.model_exchange = model_exchange;
+    }
+
     fn get_real(&mut self, vr: u32, _phase: Phase) -> Result<f64, Failure> {
+        if let Some(k) = generated::state_of(vr) {
+            return Ok(self.sim()?.continuous_states()[k]);
+        }
+        if let Some(k) = generated::derivative_of(vr) {
+            return Ok(self.sim()?.derivatives().map_err(|e| e.to_string())?[k]);
+        }
         let (out, statics) = if Self::is_output_or_calculated(FmiType::Real, vr) {
             (self.outputs()?, self.statics()?)
         } else {
@@ -288,6 +306,9 @@ impl Model for Hpis {
             ));
         }
         if let Some(sim) = self.sim.as_mut() {
+            if sim.is_continuous() != self.model_exchange {
+                return Err("the FMU state's simulation is for the other interface".into());
+            }
             if sim.params() != &self.params {
                 return Err("the FMU state's parameters disagree with its simulation".into());
             }
@@ -299,6 +320,63 @@ impl Model for Hpis {
             }
         }
         Ok(())
+    }
+}
+
+/// Model Exchange: the importer's integrator drives [`Simulation`]'s continuous face.
+impl ContinuousModel for Hpis {
+    const STATES: usize = generated::NUMBER_OF_STATES;
+    const EVENT_INDICATORS: usize = generated::NUMBER_OF_EVENT_INDICATORS;
+
+    fn set_time(&mut self, t: f64) -> Result<(), Failure> {
+        self.sim()?.set_time(t).map_err(|e| e.to_string())
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Failure> {
+        let x: &[f64; STATES] = x.try_into().map_err(|_| "wrong number of states")?;
+        self.sim()?
+            .set_continuous_states(x)
+            .map_err(|e| e.to_string())
+    }
+
+    fn continuous_states(&mut self, x: &mut [f64]) -> Result<(), Failure> {
+        x.copy_from_slice(&self.sim()?.continuous_states());
+        Ok(())
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        x.copy_from_slice(&continuous::nominals(&self.params));
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), Failure> {
+        dx.copy_from_slice(&self.sim()?.derivatives().map_err(|e| e.to_string())?);
+        Ok(())
+    }
+
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), Failure> {
+        z.copy_from_slice(&self.sim()?.event_indicators().map_err(|e| e.to_string())?);
+        Ok(())
+    }
+
+    fn new_discrete_states(
+        &mut self,
+        on_event: Option<&mut dyn FnMut(String)>,
+    ) -> Result<EventInfo, Failure> {
+        let sim = self.sim()?;
+        let update = match on_event {
+            Some(log) => sim.update_discrete(&mut |e| log(describe(e))),
+            None => sim.update_discrete(&mut |_| {}),
+        }
+        .map_err(|e| e.to_string())?;
+        Ok(EventInfo {
+            next_event_time: update.next_event_time,
+            values_of_continuous_states_changed: update.states_changed,
+            ..EventInfo::default()
+        })
+    }
+
+    fn completed_integrator_step(&mut self) -> Result<bool, Failure> {
+        self.sim()?.needs_event().map_err(|e| e.to_string())
     }
 }
 

@@ -1,6 +1,8 @@
-//! The model's FMI 2.0 face: [`Hpis`], the [`Model`](fmi2_export::Model) the generic adapter
-//! `fmi2_export` drives, and the one invocation that exports every `fmi2*` function (and
-//! [`FUNCTIONS`], the same functions for a master in this process).
+//! The model's FMI 2.0 face: [`Hpis`], the [`Model`](fmi2_export::Model) and
+//! [`ContinuousModel`](fmi2_export::ContinuousModel) the generic adapter `fmi2_export` drives,
+//! and the one invocation that exports every `fmi2*` function of Co-Simulation and Model
+//! Exchange (and [`FUNCTIONS`] and [`ME_FUNCTIONS`], the same functions for a master in this
+//! process).
 
 mod binding;
 
@@ -26,4 +28,4 @@ pub const RMS_OUTPUTS: [&str; 6] = [
     "rms_dtl_rear",
 ];
 
-fmi2_export::export_fmi2!(Hpis);
+fmi2_export::export_fmi2!(Hpis, model_exchange);

@@ -491,11 +491,12 @@ impl World {
         let null_ok = n == 0 || matches!(arrays, Arrays::Given);
         let found: Vec<Option<&VarInfo>> = vrs.iter().map(|r| var_of(fty, *r)).collect();
         let valid = null_ok && found.iter().all(Option::is_some);
+        // Outputs, calculated parameters and the continuous states need the simulation.
         let computed = found.iter().flatten().any(|v| {
             matches!(
                 v.causality,
                 Causality::Output | Causality::CalculatedParameter
-            )
+            ) || (v.causality == Causality::Local && v.variability == Variability::Continuous)
         });
         let mut e = if a && valid { OK } else { ERROR };
         if e == OK && self.unknown && computed {

@@ -4,7 +4,7 @@
 
 #![forbid(unsafe_code)]
 
-use crate::instance::{Instance, Interface, allowed};
+use crate::instance::{CAT_EVENTS, Instance, Interface, allowed};
 use crate::model::{ContinuousModel, EventInfo};
 use crate::state::FsmState;
 use crate::sys::Status;
@@ -47,10 +47,14 @@ impl<M: ContinuousModel> Instance<M> {
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         const F: &str = "fmi2NewDiscreteStates";
         self.check_in(F, ME, allowed::NEW_DISCRETE_STATES)?;
-        let info = self
-            .model
-            .new_discrete_states()
-            .map_err(|e| self.error(F, &e))?;
+        let result = if self.enabled(CAT_EVENTS) {
+            let (logger, name) = (self.logger, self.name.as_c_str());
+            let mut sink = |msg: String| logger.log(name, Status::Ok, CAT_EVENTS, &msg);
+            self.model.new_discrete_states(Some(&mut sink))
+        } else {
+            self.model.new_discrete_states(None)
+        };
+        let info = result.map_err(|e| self.error(F, &e))?;
         if let Some(t) = info.next_event_time
             && !t.is_finite()
         {
@@ -124,12 +128,14 @@ impl<M: ContinuousModel> Instance<M> {
 
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
         const F: &str = "fmi2GetContinuousStates";
-        match self.vector_call(F, allowed::GET_CONTINUOUS_STATES, "nx", x.len(), M::STATES) {
-            Ok(()) => {
-                self.model.continuous_states(x);
-                Status::Ok
-            }
-            Err(s) => s,
+        if let Err(s) =
+            self.vector_call(F, allowed::GET_CONTINUOUS_STATES, "nx", x.len(), M::STATES)
+        {
+            return s;
+        }
+        match self.model.continuous_states(x) {
+            Ok(()) => self.finite(F, "state", x),
+            Err(e) => self.error(F, &e),
         }
     }
 

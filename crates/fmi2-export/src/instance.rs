@@ -113,9 +113,9 @@ impl Interface {
 
 /// One instance of model `M`.
 pub struct Instance<M: Model> {
-    name: CString,
+    pub(crate) name: CString,
     pub(crate) interface: Interface,
-    logger: Logger,
+    pub(crate) logger: Logger,
     pub(crate) state: FsmState,
     logging_on: bool,
     /// The declared categories, and whether each is on.
@@ -135,7 +135,7 @@ const CAT_FATAL: &CStr = c"logStatusFatal";
 const CAT_WARNING: &CStr = c"logStatusWarning";
 const CAT_DISCARD: &CStr = c"logStatusDiscard";
 const CAT_CALLS: &CStr = c"logCalls";
-const CAT_EVENTS: &CStr = c"logEvents";
+pub(crate) const CAT_EVENTS: &CStr = c"logEvents";
 
 /// A time tolerance: two communication points this close are the same point.
 fn same_time(a: f64, b: f64) -> bool {
@@ -160,7 +160,7 @@ impl<M: Model> Instance<M> {
             state: FsmState::Instantiated,
             logging_on,
             categories,
-            model: M::new(),
+            model: Self::fresh_model(interface),
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
@@ -169,11 +169,18 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// A model at its start values, told which interface it serves.
+    fn fresh_model(interface: Interface) -> M {
+        let mut model = M::new();
+        model.set_model_exchange(interface == Interface::ModelExchange);
+        model
+    }
+
     fn log(&self, status: Status, category: &CStr, message: &str) {
         self.logger.log(&self.name, status, category, message);
     }
 
-    fn enabled(&self, category: &CStr) -> bool {
+    pub(crate) fn enabled(&self, category: &CStr) -> bool {
         self.logging_on
             && self
                 .categories
@@ -333,7 +340,9 @@ impl<M: Model> Instance<M> {
                 &format!("tolerance = {tol} refused: it must be finite and > 0"),
             );
         }
-        if let (Some(_), Some(why)) = (tolerance, M::TOLERANCE_IGNORED) {
+        // In Model Exchange the tolerance is the importer's integrator's.
+        let cs = self.interface == Interface::CoSimulation;
+        if let (Some(_), Some(why), true) = (tolerance, M::TOLERANCE_IGNORED, cs) {
             self.warn(&format!("the tolerance is ignored: {why}"));
         }
         self.time = start;
@@ -383,7 +392,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check("fmi2Reset", allowed::RESET) {
             return s;
         }
-        self.model = M::new();
+        self.model = Self::fresh_model(self.interface);
         self.time = 0.0;
         self.start_time = 0.0;
         self.stop_time = None;

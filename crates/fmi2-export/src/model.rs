@@ -32,8 +32,8 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     const STATE_MAGIC: [u8; 8];
     /// The declared log categories.
     const LOG_CATEGORIES: &'static [&'static str];
-    /// Why the model ignores fmi2SetupExperiment's tolerance, if it does: then a defined
-    /// tolerance is logged as a warning with this reason.
+    /// Why the model ignores fmi2SetupExperiment's tolerance in Co-Simulation, if it does:
+    /// then a defined tolerance is logged as a warning with this reason.
     const TOLERANCE_IGNORED: Option<&'static str> = None;
     /// Whether fmi2Instantiate accepts fmi2ModelExchange: true exactly for a
     /// [`ContinuousModel`] exported with `export_fmi2!(Model, model_exchange)`.
@@ -46,6 +46,9 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
 
     /// A model with every variable at its start value.
     fn new() -> Self;
+    /// Called right after `new` with whether the instance is for Model Exchange (only a
+    /// [`ContinuousModel`] is ever told true).
+    fn set_model_exchange(&mut self, _model_exchange: bool) {}
 
     fn get_real(&mut self, vr: u32, phase: Phase) -> Result<f64, Failure>;
     fn get_integer(&mut self, vr: u32, phase: Phase) -> Result<i32, Failure>;
@@ -110,8 +113,9 @@ pub trait ContinuousModel: Model {
     fn set_time(&mut self, t: f64) -> Result<(), Failure>;
     /// fmi2SetContinuousStates; `x.len() == STATES`, every value finite.
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Failure>;
-    /// fmi2GetContinuousStates into `x` (`STATES` long).
-    fn continuous_states(&self, x: &mut [f64]);
+    /// fmi2GetContinuousStates into `x` (`STATES` long); also in initialization mode, where
+    /// the model may first have to compute them.
+    fn continuous_states(&mut self, x: &mut [f64]) -> Result<(), Failure>;
     /// fmi2GetNominalsOfContinuousStates into `x` (`STATES` long).
     fn nominals(&self, x: &mut [f64]);
     /// fmi2GetDerivatives at the current time and states into `dx` (`STATES` long).
@@ -119,8 +123,12 @@ pub trait ContinuousModel: Model {
     /// fmi2GetEventIndicators into `z` (`EVENT_INDICATORS` long): a sign change between two
     /// evaluations is a state event.
     fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), Failure>;
-    /// fmi2NewDiscreteStates: the event iteration at the current time.
-    fn new_discrete_states(&mut self) -> Result<EventInfo, Failure>;
+    /// fmi2NewDiscreteStates: the event iteration at the current time. `on_event` as for
+    /// [`Model::do_step`].
+    fn new_discrete_states(
+        &mut self,
+        on_event: Option<&mut dyn FnMut(String)>,
+    ) -> Result<EventInfo, Failure>;
     /// fmi2CompletedIntegratorStep: an accepted integrator step; whether an event must be
     /// handled now (`enterEventMode`).
     fn completed_integrator_step(&mut self) -> Result<bool, Failure>;

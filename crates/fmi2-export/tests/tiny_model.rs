@@ -172,8 +172,9 @@ impl ContinuousModel for Tiny {
         self.x = x[0];
         Ok(())
     }
-    fn continuous_states(&self, x: &mut [f64]) {
+    fn continuous_states(&mut self, x: &mut [f64]) -> Result<(), Failure> {
         x[0] = self.x;
+        Ok(())
     }
     fn nominals(&self, x: &mut [f64]) {
         x[0] = 1.0;
@@ -187,7 +188,10 @@ impl ContinuousModel for Tiny {
         z[0] = self.x - 0.5;
         Ok(())
     }
-    fn new_discrete_states(&mut self) -> Result<EventInfo, Failure> {
+    fn new_discrete_states(
+        &mut self,
+        _on_event: Option<&mut dyn FnMut(String)>,
+    ) -> Result<EventInfo, Failure> {
         let above = self.x > 0.5;
         if above != self.above {
             self.crossings += 1;

@@ -155,7 +155,7 @@ fn loads_variables_enumerations_and_capabilities() {
     assert!(cs.can_get_and_set_fmu_state);
     assert!(cs.can_serialize_fmu_state);
     assert!(!cs.provides_directional_derivative);
-    assert!(!md.has_model_exchange);
+    assert!(md.has_model_exchange);
     let de = md.default_experiment;
     assert_eq!(
         (de.start_time, de.stop_time, de.step_size),
@@ -349,8 +349,8 @@ fn refuses_a_guid_mismatch_with_the_fmus_log_line() {
 fn refuses_a_model_identifier_without_its_binary() {
     let path = xml_edited_copy(
         "renamed-id",
-        "modelIdentifier=\"hpis\"",
-        "modelIdentifier=\"hpis_renamed\"",
+        "<CoSimulation modelIdentifier=\"hpis\"",
+        "<CoSimulation modelIdentifier=\"hpis_renamed\"",
     );
     let e = open_err(&path);
     match &e {

@@ -83,11 +83,37 @@ impl InternalRoad {
         }
     }
 
+    /// The road at any time from the start on, read in any order: for a Model Exchange
+    /// integrator, which steps ahead, rejects a step and goes back. The ring holds only the
+    /// window a fixed step can reach, so these reads come from the process's shared sequence,
+    /// lengthened (doubling) as they go further. `Err` with the last time it reaches when `t`
+    /// lies beyond [`cache::MAX_SAMPLES`] samples.
+    pub fn at_any(&mut self, t: f64) -> Result<RoadSample, f64> {
+        let need = self.p0 + self.rate * (t - self.t_start) + 3.0;
+        let max = cache::MAX_SAMPLES as f64;
+        if need.is_nan() || need > max {
+            return Err(self.t_start + (max - 3.0 - self.p0) / self.rate);
+        }
+        let have = self.front.shared_len();
+        if need > have as f64 {
+            let n = (need as u64)
+                .max(2 * have)
+                .max(self.front.generated)
+                .min(cache::MAX_SAMPLES);
+            self.front.share(n);
+            if let Some(r) = self.rear.as_mut() {
+                r.share(n);
+            }
+        }
+        Ok(self.at(t))
+    }
+
     /// Whether a restored road is the one its parameters give (`fresh`), read up to time `t`:
     /// the same geometry and profiles, with the samples generated so far where a run to `t`
     /// leaves them. So a corrupted position cannot make the next step generate without end
-    /// or read samples outside the window.
-    pub fn is_consistent_with(&self, fresh: &InternalRoad, t: f64) -> bool {
+    /// or read samples outside the window. With `random_access` (see [`at_any`](Self::at_any))
+    /// reads may have gone anywhere up to the shared sequences' cap.
+    pub fn is_consistent_with(&self, fresh: &InternalRoad, t: f64, random_access: bool) -> bool {
         let same = self.track == fresh.track
             && self.p0 == fresh.p0
             && self.rate == fresh.rate
@@ -98,14 +124,21 @@ impl InternalRoad {
             return false;
         }
         let pf = self.p0 + self.rate * (t - self.t_start);
+        let reach = |p: &Profile| {
+            if random_access {
+                p.generated <= cache::MAX_SAMPLES
+            } else {
+                (p.generated as f64) <= pf + 3.0 + BLOCK as f64
+                    && p.generated as f64 + p.ring.len() as f64 >= pf - self.delay + 1.0
+            }
+        };
         let ok = |p: &Profile, f: &Profile| {
             p.phi == f.phi
                 && p.innovation == f.innovation
                 && p.seed == f.seed
                 && p.sigma == f.sigma
                 && p.ring.len() == f.ring.len()
-                && (p.generated as f64) <= pf + 3.0 + BLOCK as f64
-                && p.generated as f64 + p.ring.len() as f64 >= pf - self.delay + 1.0
+                && reach(p)
         };
         ok(&self.front, &fresh.front)
             && self
@@ -165,6 +198,24 @@ mod tests {
         for k in (0..=10_000).step_by(997) {
             assert_eq!(b.at(k as f64 * 1e-3), fine[k]);
         }
+    }
+
+    #[test]
+    fn random_access_reads_what_a_forward_run_reads() {
+        let p = Params {
+            rear_track: RearTrack::Independent,
+            ..Params::default()
+        };
+        let mut forward = InternalRoad::new(&p, 0.0, p.dt);
+        let times: Vec<f64> = (0..=4000).map(|k| k as f64 * 5e-3).collect();
+        let fine: Vec<RoadSample> = times.iter().map(|&t| forward.at(t)).collect();
+        // Back and forth, far ahead first, as an integrator with rejected steps would read.
+        let mut any = InternalRoad::new(&p, 0.0, p.dt);
+        for k in [4000, 0, 3999, 1, 2000, 17, 1999, 4000, 2] {
+            assert_eq!(any.at_any(times[k]), Ok(fine[k]), "t = {}", times[k]);
+        }
+        let beyond = any.at_any(1e9).expect_err("beyond the cap");
+        assert!(beyond > 0.0 && any.at_any(beyond * 0.999).is_ok());
     }
 
     #[test]

@@ -81,6 +81,15 @@ impl Road {
         }
     }
 
+    /// [`at`](Self::at) for reads in any order (Model Exchange): see
+    /// [`InternalRoad::at_any`]. `Err` with the last time the internal road reaches.
+    pub fn at_any(&mut self, t: f64) -> Result<RoadSample, f64> {
+        match self {
+            Road::Internal(r) => r.at_any(t),
+            Road::External(r) => Ok(r.at(t)),
+        }
+    }
+
     /// What an internal step over `[t0, t1]` needs of the road, given the exact road `r0`
     /// at `t0` (which the first stage, the outputs and the events use).
     #[inline]

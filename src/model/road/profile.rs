@@ -203,6 +203,11 @@ impl Profile {
         self.shared = Some(seq);
     }
 
+    /// How many samples the shared sequence holds (0 when not shared).
+    pub fn shared_len(&self) -> u64 {
+        self.shared.as_ref().map_or(0, |s| s.z.len() as u64)
+    }
+
     /// The ring and generator state as this profile's own generation leaves them.
     fn as_generated(&self) -> (std::borrow::Cow<'_, [f64]>, PolarNormal) {
         match &self.shared {
@@ -285,7 +290,7 @@ impl Profile {
         let frac = p - i as f64;
         self.ensure(i + 1);
         debug_assert!(
-            i + self.ring.len() as u64 >= self.generated,
+            self.shared.is_some() || i + self.ring.len() as u64 >= self.generated,
             "road sample {i} evicted"
         );
         let w = self.window();

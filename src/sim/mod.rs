@@ -3,8 +3,13 @@
 //! Internal steps lie on the grid `t_start + k*dt`. A target time between grid points splits
 //! that one step (the next call finishes it), and `t_start + t_settle` is a split point too, so
 //! the trajectory and the RMS do not depend on how a caller chops time.
+//!
+//! For Model Exchange the importer's integrator owns time and state instead: see
+//! [`continuous`].
 
 #![forbid(unsafe_code)]
+
+pub mod continuous;
 
 use crate::model::error::ModelError;
 use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
@@ -178,6 +183,8 @@ pub struct Simulation {
     tyre_liftoffs: i32,
     engaged: [bool; 2],
     lifted: [bool; 2],
+    /// Set for Model Exchange: the importer integrates, and `advance` is refused.
+    continuous: Option<continuous::Continuous>,
     #[serde(skip)]
     derived: Derived,
     #[serde(skip)]
@@ -254,6 +261,7 @@ impl Simulation {
             tyre_liftoffs: 0,
             engaged: [false; 2],
             lifted: [false; 2],
+            continuous: None,
             derived,
             now: None,
             partial: PartialCoefs::default(),
@@ -300,6 +308,7 @@ impl Simulation {
             ],
         )?;
         if veh.layout == Layout::S2 {
+            let before = [self.y[8], self.y[9]];
             for i in 0..2 {
                 let (c_old, c_new) = (self.derived.veh.damping[i], c[i]);
                 self.y[8 + i] = if veh.branch_active(i) && c_old > 0.0 {
@@ -307,6 +316,9 @@ impl Simulation {
                 } else {
                     0.0
                 };
+            }
+            if let Some(c) = self.continuous.as_mut() {
+                c.states_changed |= before != [self.y[8], self.y[9]];
             }
         }
         self.derived.coef = BranchCoef::for_vehicle(&veh, p.dt);
@@ -359,6 +371,15 @@ impl Simulation {
         t_end: f64,
         on_event: &mut dyn FnMut(Event),
     ) -> Result<(), ModelError> {
+        if self.continuous.is_some() {
+            return Err(ModelError::Inconsistent {
+                name: "time",
+                value: t_end,
+                reason: "a Model Exchange simulation does not step itself: its importer \
+                         integrates the continuous states"
+                    .into(),
+            });
+        }
         match self.params.layout {
             Layout::S0 => self.advance_layout::<S0>(t_end, on_event),
             Layout::S1 => self.advance_layout::<S1>(t_end, on_event),
@@ -452,7 +473,7 @@ impl Simulation {
 
     /// The right-hand side at the current state and road.
     fn eval_now<const L: u8>(&mut self) -> Result<AtNow, ModelError> {
-        let road = self.road.at(self.t);
+        let road = self.road_at(self.t)?;
         let mut k1 = [0.0; NY];
         let forces = self
             .derived
@@ -503,23 +524,47 @@ impl Simulation {
         }
     }
 
+    /// The road at `t`: read in step order while stepping, in any order for Model Exchange.
+    fn road_at(&mut self, t: f64) -> Result<RoadSample, ModelError> {
+        if self.continuous.is_none() {
+            return Ok(self.road.at(t));
+        }
+        self.road
+            .at_any(t)
+            .map_err(|reach| ModelError::Inconsistent {
+                name: "time",
+                value: t,
+                reason: format!(
+                    "the built-in road is {} samples long at most in Model Exchange, which at this \
+                 speed and road_ds reaches t = {reach} s: raise road_ds, or give the road \
+                 through the inputs",
+                    crate::model::road::cache::MAX_SAMPLES
+                ),
+            })
+    }
+
+    /// The right-hand side at the current time and state, evaluated once.
+    fn at_now(&mut self) -> Result<&AtNow, ModelError> {
+        if self.now.is_none() {
+            let now = match self.params.layout {
+                Layout::S0 => self.eval_now::<S0>()?,
+                Layout::S1 => self.eval_now::<S1>()?,
+                Layout::S2 => self.eval_now::<S2>()?,
+            };
+            self.now = Some(now);
+        }
+        Ok(self.now.as_ref().expect("just set"))
+    }
+
     /// The road under both wheels now.
-    pub fn road_now(&mut self) -> RoadSample {
-        self.road.at(self.t)
+    pub fn road_now(&mut self) -> Result<RoadSample, ModelError> {
+        self.road_at(self.t)
     }
 
     /// The outputs at the current time.
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
-        let now = match self.now.take() {
-            Some(now) => now,
-            None => match self.params.layout {
-                Layout::S0 => self.eval_now::<S0>()?,
-                Layout::S1 => self.eval_now::<S1>()?,
-                Layout::S2 => self.eval_now::<S2>()?,
-            },
-        };
+        let now = self.at_now()?;
         let (f, road) = (now.forces, now.road);
-        self.now = Some(now);
         let idx = indices(&f, &self.derived.statics);
         let rms = self.rms.rms();
         let q0 = &self.derived.q_flat;
@@ -582,7 +627,9 @@ impl Simulation {
         // generated samples must be where a run to this time leaves them.
         let fresh = Road::new(&self.params, self.t_start, ExternalRoad::default());
         let road_ok = match (&self.road, &fresh) {
-            (Road::Internal(r), Road::Internal(f)) => r.is_consistent_with(f, self.t),
+            (Road::Internal(r), Road::Internal(f)) => {
+                r.is_consistent_with(f, self.t, self.continuous.is_some())
+            }
             (Road::External(r), Road::External(_)) => {
                 r.value.iter().chain(&r.slope).all(|v| v.is_finite()) && r.t_anchor.is_finite()
             }
@@ -595,9 +642,14 @@ impl Simulation {
             return Err(bad("its state vector is not finite"));
         }
         let grid = self.t_start + self.k as f64 * self.params.dt;
-        if grid > self.t + 1e-9 * (1.0 + self.t.abs())
-            || self.t - grid > self.params.dt * (1.0 + 1e-9)
-        {
+        let off_grid = grid > self.t + 1e-9 * (1.0 + self.t.abs())
+            || self.t - grid > self.params.dt * (1.0 + 1e-9);
+        // Model Exchange has no grid: k stays 0.
+        let bad_grid = match &self.continuous {
+            None => off_grid,
+            Some(_) => self.k != 0,
+        };
+        if bad_grid {
             return Err(bad("its step grid does not match its time"));
         }
         // Each step's mean-square increment is a sum of squares (see RunningRms), but it is
@@ -608,6 +660,11 @@ impl Simulation {
             && self.rms.sum_sq.iter().all(|s| s.is_finite()))
         {
             return Err(bad("its RMS accumulator does not match its time"));
+        }
+        if !self.continuous_is_consistent() {
+            return Err(bad(
+                "its Model Exchange event state does not match its time",
+            ));
         }
         self.derived = derived;
         self.now = None;
