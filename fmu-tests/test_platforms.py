@@ -7,8 +7,9 @@
   not load.
 - binaries/win64/hpis.dll: imports only DLLs every Windows has (no mingw runtime), exports
   exactly the fmi2 functions, is stripped, and runs under Wine: the same C master compiled with
-  mingw-w64, and hpis-anneal cross-compiled for Windows (its importer loads the DLL with
-  LoadLibraryExW from binaries/win64), each agreeing with the linux64 run to 1e-12. Wine 8
+  mingw-w64, in Co-Simulation and in Model Exchange (its own RK4 over fmi2GetDerivatives), and
+  hpis-anneal cross-compiled for Windows (its importer loads the DLL with LoadLibraryExW from
+  binaries/win64), each agreeing with the linux64 run to 1e-12. Wine 8
   lacks bcryptprimitives.dll (ProcessPrng, which Rust's std imports and every Windows 10 has):
   the prefix gets a shim in its system32 (harness/bcryptprimitives_shim.c), for the tests only.
 
@@ -138,9 +139,9 @@ def test_binaries_are_stripped(unpacked, binary):
     assert path.stat().st_size < 2_000_000
 
 
-def master_run(programs, model_description, library, wine=None, root=None) -> dict:
+def master_run(programs, model_description, library, wine=None, root=None, me=False) -> dict:
     """The C master's run of `library` (under Wine with `wine`, in the chroot `root` with the
-    glibc-2.17 build of the master)."""
+    glibc-2.17 build of the master; with `me`, in Model Exchange, RK4 at 1 ms)."""
     md = model_description
     b1 = next(v.valueReference for v in md.modelVariables if v.name == "b1")
     outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
@@ -154,7 +155,10 @@ def master_run(programs, model_description, library, wine=None, root=None) -> di
                str(inside), md.guid, inside.parent.as_uri()]
     else:
         cmd = [str(programs / "master"), str(library), md.guid, library.parent.as_uri()]
-    cmd += [repr(float(ex.stopTime)), repr(float(ex.stepSize)), str(b1)]
+    if me:
+        program = 2 if wine else 3 if root else 1
+        cmd[program:program] = ["-me", str(len(md.derivatives)), str(md.numberOfEventIndicators)]
+    cmd += [repr(float(ex.stopTime)), repr(1e-3 if me else float(ex.stepSize)), str(b1)]
     cmd += [str(v.valueReference) for v in outputs]
     values, refused = {}, None
     for line in run(cmd).splitlines():
@@ -227,6 +231,25 @@ def test_hpis_anneal_for_windows_under_wine_agrees_with_linux64(programs, fmu_pa
     record(programs, "hpis_anneal_optimisation",
            dict(values=count, differing=differing, max_relative_difference=worst,
                 evaluations=len(linux["evaluations"])))
+    assert worst <= 1e-12
+
+
+def test_model_exchange_win64_under_wine_agrees_with_linux64(programs, model_description, so, dll, wine):
+    """The C master's own RK4 over fmi2GetDerivatives, with the time event, the event iteration,
+    an FMU state serialized mid-run and restored, and a NaN tunable refused in event mode."""
+    linux = master_run(programs, model_description, so, me=True)
+    windows = master_run(programs, model_description, dll, wine, me=True)
+    for r in (linux, windows):
+        assert r["refused"] and "b1" in r["refused"] and "NaN" in r["refused"]
+    cs = master_run(programs, model_description, so)
+    # Model Exchange (RK4 at 1 ms) and Co-Simulation (5 ms, exact road integrals) agree on the
+    # 20 s RMS values to well within the fixed-step error (measured: 4.0e-4, rms_dtl_front).
+    for n, v in cs["values"].items():
+        if n.startswith("rms_"):
+            assert abs(linux["values"][n] / v - 1) < 2e-3, (n, linux["values"][n], v)
+    worst, differing = relative_difference(linux["values"], windows["values"])
+    record(programs, "c_master_model_exchange",
+           dict(outputs=len(linux["values"]), differing=differing, max_relative_difference=worst))
     assert worst <= 1e-12
 
 
