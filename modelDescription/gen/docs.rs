@@ -120,7 +120,7 @@ th{background:#eee}code{background:#f4f4f4;padding:0 .2em}</style>\n</head>\n<bo
         escape(&m.description)
     )
     .unwrap();
-    writeln!(h, "<p>FMI 2.0 Co-Simulation, model identifier <code>{}</code>, GUID <code>{guid}</code>. Default experiment: {} s to {} s, step {} s.</p>",
+    writeln!(h, "<p>FMI 2.0 Co-Simulation and Model Exchange, model identifier <code>{}</code>, GUID <code>{guid}</code>. Default experiment: {} s to {} s, step {} s.</p>",
         escape(&m.identifier), real_text(t.experiment.start), real_text(t.experiment.stop), real_text(t.experiment.step)).unwrap();
     h += "<figure><img src=\"../model.png\" alt=\"The half-car on its road, and the strut layouts S0, S1 and S2\" style=\"max-width:100%\"><figcaption>The half-car and the three strut layouts (<code>model.png</code> at the root of the FMU).</figcaption></figure>\n";
     h += "<h2>Contents</h2>\n<ul>\n";
