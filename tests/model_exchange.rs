@@ -238,3 +238,164 @@ fn a_tunable_that_moves_the_s2_branch_force_says_so() {
     assert!(update.states_changed);
     assert!(!sim.update_discrete(&mut |_| {}).unwrap().states_changed);
 }
+
+/// The same face through the exported C functions: the adapter's checks in front of this
+/// model (the adapter's own tests use a one-state model).
+mod c_abi {
+    use fmi2_test_master::sys::{self, fmi2ModelExchange};
+    use fmi2_test_master::{Master, Sink, Status, status};
+    use hpis::fmi::{FUNCTIONS, GUID, ME_FUNCTIONS, vr};
+
+    const NX: usize = hpis::sim::continuous::STATES;
+
+    struct Me {
+        c: sys::fmi2Component,
+        sink: Box<Sink>,
+        _cb: Box<sys::fmi2CallbackFunctions>,
+    }
+
+    impl Drop for Me {
+        fn drop(&mut self) {
+            unsafe { (FUNCTIONS.fmi2FreeInstance)(self.c) };
+        }
+    }
+
+    /// An instance for Model Exchange, initialized, in event mode.
+    fn me(reals: &[(u32, f64)]) -> Me {
+        let sink = Sink::new();
+        let cb = Box::new(sink.callbacks());
+        let guid = std::ffi::CString::new(GUID).unwrap();
+        let c = Master::new(&FUNCTIONS, GUID).instantiate_raw_as(
+            Some(c"me"),
+            fmi2ModelExchange,
+            Some(&guid),
+            None,
+            Some(&cb),
+            false,
+            false,
+        );
+        assert!(!c.is_null(), "{:?}", sink.take_log());
+        let me = Me { c, sink, _cb: cb };
+        unsafe {
+            assert_eq!((FUNCTIONS.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 1, 20.0), 0);
+            assert_eq!((FUNCTIONS.fmi2EnterInitializationMode)(c), 0);
+            for (r, v) in reals {
+                assert_eq!((FUNCTIONS.fmi2SetReal)(c, r, 1, v), 0);
+            }
+            assert_eq!((FUNCTIONS.fmi2ExitInitializationMode)(c), 0);
+        }
+        me
+    }
+
+    fn last(me: &Me) -> String {
+        me.sink.take_log().join("\n")
+    }
+
+    /// Into continuous-time mode, with the states there.
+    fn continuous(m: &Me) -> [f64; NX] {
+        let mut x = [0.0; NX];
+        unsafe {
+            let mut info = sys::fmi2EventInfo::default();
+            assert_eq!((ME_FUNCTIONS.fmi2NewDiscreteStates)(m.c, &mut info), 0);
+            assert_eq!((ME_FUNCTIONS.fmi2EnterContinuousTimeMode)(m.c), 0);
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2GetContinuousStates)(m.c, x.as_mut_ptr(), NX),
+                0
+            );
+        }
+        x
+    }
+
+    /// Each refusal on a fresh instance (an fmi2Error leaves the instance in the Error state).
+    #[test]
+    fn the_c_functions_check_before_the_model_computes() {
+        let mut dx = [0.0; NX];
+        unsafe {
+            // A Co-Simulation function on a Model Exchange instance.
+            let m = me(&[]);
+            let s = status((FUNCTIONS.fmi2DoStep)(m.c, 0.0, 0.01, 1));
+            assert_eq!(s, Status::Error);
+            assert!(last(&m).contains("Model Exchange"));
+            // Wrong length, NULL array.
+            let m = me(&[]);
+            let s = status((ME_FUNCTIONS.fmi2GetDerivatives)(
+                m.c,
+                dx.as_mut_ptr(),
+                NX - 1,
+            ));
+            assert_eq!(s, Status::Error);
+            assert!(last(&m).contains(&format!("this model has {NX}")));
+            let m = me(&[]);
+            let s = status((ME_FUNCTIONS.fmi2GetDerivatives)(
+                m.c,
+                std::ptr::null_mut(),
+                NX,
+            ));
+            assert_eq!(s, Status::Error);
+            // States are set in continuous-time mode only.
+            let m = me(&[]);
+            let x = [0.0; NX];
+            let s = status((ME_FUNCTIONS.fmi2SetContinuousStates)(m.c, x.as_ptr(), NX));
+            assert_eq!(s, Status::Error);
+            assert!(last(&m).contains("fmi2SetContinuousStates"));
+            // Only continuous inputs may change in continuous-time mode.
+            let m = me(&[]);
+            continuous(&m);
+            let s = (FUNCTIONS.fmi2SetReal)(m.c, &vr::B1, 1, &100.0);
+            assert_eq!(status(s), Status::Error);
+            assert!(last(&m).contains("ContinuousTimeMode"));
+        }
+    }
+
+    #[test]
+    fn a_model_failure_names_the_strut_and_nan_never_comes_out() {
+        let mut dx = [f64::NAN; NX];
+        unsafe {
+            let m = me(&[]);
+            let x = continuous(&m);
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2GetDerivatives)(m.c, dx.as_mut_ptr(), NX),
+                0
+            );
+            assert!(dx.iter().all(|d| d.is_finite()));
+            // A NaN state is refused, naming its index.
+            let mut bad = x;
+            bad[3] = f64::NAN;
+            let s = (ME_FUNCTIONS.fmi2SetContinuousStates)(m.c, bad.as_ptr(), NX);
+            assert_eq!(status(s), Status::Error);
+            let log = last(&m);
+            assert!(log.contains("x[3] = NaN"), "{log}");
+            // A body dropped 0.6 m onto its struts: the gas law's guard, named.
+            let m = me(&[]);
+            let mut x = continuous(&m);
+            x[0] -= 0.6;
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2SetContinuousStates)(m.c, x.as_ptr(), NX),
+                0
+            );
+            let s = (ME_FUNCTIONS.fmi2GetDerivatives)(m.c, dx.as_mut_ptr(), NX);
+            assert_eq!(status(s), Status::Error);
+            let log = last(&m);
+            assert!(
+                log.contains("strut") && log.contains("gas_volume_min"),
+                "{log}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_nominals_and_the_time_event_reach_the_importer() {
+        let m = me(&[(vr::T_SETTLE, 0.75)]);
+        let mut n = [0.0; NX];
+        unsafe {
+            assert_eq!(
+                (ME_FUNCTIONS.fmi2GetNominalsOfContinuousStates)(m.c, n.as_mut_ptr(), NX),
+                0
+            );
+            assert!(n.iter().all(|v| *v > 0.0 && v.is_finite()), "{n:?}");
+            let mut info = sys::fmi2EventInfo::default();
+            assert_eq!((ME_FUNCTIONS.fmi2NewDiscreteStates)(m.c, &mut info), 0);
+            assert_eq!((info.nextEventTimeDefined, info.nextEventTime), (1, 0.75));
+        }
+    }
+}
