@@ -1,7 +1,8 @@
-"""Model Exchange, run by importers' integrators: fmpy's CVode (variable step, root finding)
-and a fixed-step RK4 written here against fmpy's raw FMI 2.0 calls. The reference is the
-Co-Simulation interface of the same .fmu at a fine step (dt = 0.25 ms), which agrees with
-exact linear theory and an independent model elsewhere in this suite."""
+"""Model Exchange, run by importers' integrators: fmpy's CVode (variable step, root finding),
+fmpy's forward Euler, and a fixed-step RK4 written here against fmpy's raw FMI 2.0 calls. The
+references are the Co-Simulation interface of the same .fmu at its default step and at a fine
+one (dt = 0.25 ms), which agrees with exact linear theory and an independent model elsewhere in
+this suite."""
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ def fine_reference(fmu_path, md, values, stop=20.0, output=None):
 
 
 def cvode(fmu_path, md, values, stop=20.0, output=None, rtol=1e-7):
+    """fmpy's CVode; `rtol=None` is fmpy's default (1e-5)."""
     return simulate(
         fmu_path, md, values, stop=stop, output=output, fmi_type="ModelExchange", solver="CVode", relative_tolerance=rtol
     )
@@ -49,6 +51,18 @@ def test_both_interfaces_are_declared_with_states_derivatives_and_event_indicato
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)
+def test_cvode_agrees_with_co_simulation_over_60_s(fmu_path, model_description, layout):
+    """60 s on the class-B road: within 0.5 % at CVode's default tolerance, 0.1 % at a tight one."""
+    values = {"layout": layout}
+    cs = simulate(fmu_path, model_description, values, stop=60.0)
+    for rtol, tol in [(None, 5e-3), (1e-7, 1e-3)]:
+        me = cvode(fmu_path, model_description, values, stop=60.0, rtol=rtol)
+        for n in RMS_NAMES:
+            rel = me[n][-1] / cs[n][-1] - 1
+            assert abs(rel) < tol, f"{layout} rtol {rtol} {n}: CVode {me[n][-1]}, Co-Simulation {cs[n][-1]} ({rel:+.2e})"
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
 def test_cvode_agrees_with_the_fine_reference_at_every_output_point(fmu_path, model_description, layout):
     out = RMS_NAMES + SIGNALS
     ref = fine_reference(fmu_path, model_description, {"layout": layout}, output=out)
@@ -67,6 +81,58 @@ def test_cvode_agrees_with_the_fine_reference_at_every_output_point(fmu_path, mo
     for n in SIGNALS:
         err = np.max(np.abs(at[n] - ref[n])) / np.ptp(ref[n])
         assert err < 1e-2, f"{layout} {n}: off by {err:.2e} of its range"
+
+
+def test_forward_euler_converges_at_first_order(fmu_path, model_description):
+    """fmpy's Euler steps at the output interval. Over 10 s (S2) every index's error against the
+    fine reference halves with the step (first order), and at 0.1 ms it is within 1.5 %
+    (measured over 20 s: 1.2 %, rms_dtl_rear)."""
+    values = {"layout": "S2"}
+    ref = fine_reference(fmu_path, model_description, values, stop=10.0)
+    err = {}
+    for h in (2e-4, 1e-4):
+        r = simulate(fmu_path, model_description, values, stop=10.0, step=h, fmi_type="ModelExchange",
+                     solver="Euler", step_size=h)
+        err[h] = np.array([r[n][-1] / ref[n][-1] - 1 for n in RMS_NAMES])
+    assert np.all(np.abs(err[1e-4]) < 1.5e-2), err[1e-4]
+    ratio = err[1e-4] / err[2e-4]
+    assert np.all((0.4 < ratio) & (ratio < 0.6)), f"not first order: {dict(zip(RMS_NAMES, ratio))}"
+
+
+def test_tyre_damping_on_an_external_road_is_refused_in_model_exchange(fmu_path, model_description):
+    """The road's rate is not an input in Model Exchange: refused, not run as another model."""
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
+        cvode(fmu_path, model_description, {"road_source": "external", "ct1": 300.0}, stop=1.0)
+
+
+def test_model_exchange_and_co_simulation_instances_coexist(fmu_path, model_description):
+    """One process, one loaded library: an ME instance (the RK4 master below) and a CS instance
+    advanced in turns give exactly what each gives alone."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    md = model_description
+    alone_me, _ = Rk4Master(fmu_path, md, {"layout": "S2"}).run_and_free(6.0, 1e-3, RMS_NAMES)
+    alone_cs = simulate(fmu_path, md, {"layout": "S2"}, stop=6.0, step=0.01)
+    me = Rk4Master(fmu_path, md, {"layout": "S2"})
+    cs = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu_path), modelIdentifier="hpis", instanceName="cs")
+    cs.instantiate()
+    cs.setupExperiment(startTime=0.0)
+    cs.enterInitializationMode()
+    cs.setInteger([me.vr["layout"]], [3])
+    cs.exitInitializationMode()
+    rows = []
+    for k in range(600):
+        cs.doStep(k * 0.01, 0.01)
+        rows, _ = me.run(0.01 * (k + 1), 1e-3, RMS_NAMES, rows)
+    got_cs = cs.getReal([me.vr[n] for n in RMS_NAMES])
+    cs.terminate()
+    cs.freeInstance()
+    me.free()
+    assert list(rows[-1]) == list(alone_me[-1])
+    assert got_cs == [alone_cs[n][-1] for n in RMS_NAMES]
 
 
 def test_the_rms_integrals_start_at_the_settle_time_event(fmu_path, model_description):
@@ -185,14 +251,17 @@ class Rk4Master:
     def indicators(self):
         return self.vector(self.fmu.getEventIndicators, self.md.numberOfEventIndicators)
 
-    def run(self, stop, h, names):
-        """RK4 on the grid k*h (cut at time events); an event is handled at the end of the step
-        where the FMU asks for it or an event indicator changed sign."""
+    def run(self, stop, h, names, rows=None):
+        """RK4 on the grid k*h (cut at time events) up to `stop`, appending to `rows`; an event is
+        handled at the end of the step where the FMU asks for it or an event indicator changed
+        sign."""
         x = self.states()
         z = self.indicators()
-        rows, k, events = [], 0, 0
+        rows = [] if rows is None else list(rows)
+        k, events = int(round(self.t / h)), 0
         while self.t < stop - 1e-12:
-            t_next = min((k + 1) * h, stop)
+            grid = (k + 1) * h
+            t_next = grid if grid <= stop + 1e-12 else stop
             if self.next_time_event is not None and self.next_time_event < t_next - 1e-12:
                 t_next = self.next_time_event
             dt = t_next - self.t
@@ -223,6 +292,12 @@ class Rk4Master:
     def free(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+    def run_and_free(self, stop, h, names):
+        try:
+            return self.run(stop, h, names)
+        finally:
+            self.free()
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

@@ -8,7 +8,7 @@ use hpis::{Inputs, Layout, Params, RoadSource, Simulation};
 
 fn me_sim(p: Params) -> Simulation {
     let mut sim = Simulation::new(p, 0.0, &Inputs::default()).expect("valid parameters");
-    sim.begin_continuous();
+    sim.begin_continuous().expect("an ODE");
     sim
 }
 
@@ -220,6 +220,28 @@ fn the_continuous_face_refuses_what_it_cannot_do() {
         sim.derivatives().unwrap_err().to_string()
     };
     assert!(e.contains("reaches t = ") && e.contains("road_ds"), "{e}");
+}
+
+#[test]
+fn tyre_damping_on_an_external_road_is_refused_not_approximated() {
+    let p = Params {
+        road_source: RoadSource::External,
+        ct2: 500.0,
+        ..Params::default()
+    };
+    let mut sim = Simulation::new(p.clone(), 0.0, &Inputs::default()).unwrap();
+    let e = sim.begin_continuous().unwrap_err().to_string();
+    assert!(
+        e.starts_with("ct2 = 500") && e.contains("Model Exchange"),
+        "{e}"
+    );
+    // On the built-in road the rate is known: accepted.
+    let p = Params {
+        road_source: RoadSource::Internal,
+        ..p
+    };
+    let mut sim = Simulation::new(p, 0.0, &Inputs::default()).unwrap();
+    sim.begin_continuous().unwrap();
 }
 
 #[test]

@@ -54,7 +54,7 @@ impl Hpis {
             let mut sim = Simulation::new(self.params.clone(), self.start_time, &self.inputs)
                 .map_err(|e| e.to_string())?;
             if self.model_exchange {
-                sim.begin_continuous();
+                sim.begin_continuous().map_err(|e| e.to_string())?;
             }
             self.sim = Some(sim);
         }

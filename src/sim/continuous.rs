@@ -15,7 +15,7 @@
 use super::{Simulation, indices};
 use crate::model::error::ModelError;
 use crate::model::halfcar::NY;
-use crate::model::types::Params;
+use crate::model::types::{Params, RoadSource};
 use serde::{Deserialize, Serialize};
 
 /// Continuous states: the mechanical state `[q, q', u]` and six integrals of squares.
@@ -41,10 +41,29 @@ pub struct EventUpdate {
 
 impl Simulation {
     /// From now on the importer integrates (Model Exchange); call right after `new`.
-    pub fn begin_continuous(&mut self) {
+    /// Refused where the model cannot be stated as an ODE in the inputs: tyre damping on the
+    /// external road needs the road's rate, which Model Exchange does not pass (it has no
+    /// input derivatives), and a silent 0 would be a different model.
+    pub fn begin_continuous(&mut self) -> Result<(), ModelError> {
+        if self.params.road_source == RoadSource::External {
+            for (name, ct) in [("ct1", self.params.ct1), ("ct2", self.params.ct2)] {
+                if ct != 0.0 {
+                    return Err(ModelError::Inconsistent {
+                        name,
+                        value: ct,
+                        reason: "tyre damping acts on the road's rate, which Model Exchange \
+                                 does not pass for an external road: set it to 0, use the \
+                                 built-in road, or use Co-Simulation with \
+                                 fmi2SetRealInputDerivatives"
+                            .into(),
+                    });
+                }
+            }
+        }
         self.continuous = Some(Continuous::default());
         self.k = 0;
         self.now = None;
+        Ok(())
     }
 
     /// Whether this simulation is integrated by its importer.
