@@ -17,6 +17,10 @@ its six RMS values. `cargo xtask bench` puts them into BENCHMARKS.md next to the
   samples across the runs of a process; but fmpy unloads the library in freeInstance, which
   loses them. Each fmpy record says which it was, as measured after the run: "road_mode" is
   "shared" if the library was still mapped, "own" (every run generates its road) if not.
+- fmpy, Model Exchange: `simulate_fmu` with CVode at fmpy's default tolerance (1e-5) and at
+  1e-7 over ME_T simulated seconds (output every 10 ms, as CVode in fmpy needs), beside the same
+  call on the Co-Simulation interface; the fmi2GetDerivatives calls and events are counted in a
+  second, untimed run with fmpy's call logger.
 - SciPy: `hpis_ref.simulate` (solve_ivp, DOP853, rtol 1e-8: the reference-quality run, used to
   cross-check the RMS values) and, as the cheaper run a Python user might settle for, RK45 at
   rtol 1e-5; `hpis_ref.simulate_rk4` (fixed-step RK4 in plain Python) at 5 ms.
@@ -36,6 +40,7 @@ sys.path.insert(0, os.path.dirname(HERE))  # fmu-tests/, for `reference` and `hp
 
 from hpis_names import RMS_NAMES  # noqa: E402
 LAYOUT_VALUE = {"S0": 1, "S1": 2, "S2": 3}
+ME_T = 60.0
 DEFAULT_DT = 0.005
 
 
@@ -163,6 +168,28 @@ def fmpy_simulate(unzipdir, layout, comm, t_end):
     return tuple(float(last[n]) for n in RMS_NAMES)
 
 
+def fmpy_interface(unzipdir, layout, t_end, fmi_type, rtol=None, logger=None):
+    from fmpy import simulate_fmu
+
+    res = simulate_fmu(unzipdir, start_values={"layout": LAYOUT_VALUE[layout]}, stop_time=t_end,
+                       output_interval=0.01, output=RMS_NAMES, fmi_type=fmi_type,
+                       relative_tolerance=rtol, fmi_call_logger=logger)
+    last = res[-1]
+    return tuple(float(last[n]) for n in RMS_NAMES)
+
+
+def me_counts(unzipdir, layout, t_end, rtol):
+    """fmi2GetDerivatives calls and event iterations (fmi2EnterEventMode calls) of one run."""
+    counts = {"fmi2GetDerivatives": 0, "fmi2EnterEventMode": 0}
+
+    def logger(line):
+        for k in counts:
+            if line.startswith(k + "("):
+                counts[k] += 1
+    fmpy_interface(unzipdir, layout, t_end, "ModelExchange", rtol, logger)
+    return counts["fmi2GetDerivatives"], counts["fmi2EnterEventMode"]
+
+
 # ------------------------------------------------------------------------------- SciPy -------
 def scipy_run(layout, t_end, method, rtol):
     from reference import hpis_ref
@@ -218,6 +245,19 @@ def main():
                                road_mode=road_mode(loop.unzipdir)))
         except Exception as e:  # noqa: BLE001
             runs.append(failed("fmpy", "fmpy_simulate", "S2", "default", DEFAULT_DT, comm, t_end, e))
+
+    print(f"[py] fmpy Model Exchange under CVode ({ME_T} s simulated)", file=sys.stderr, flush=True)
+    for layout in ("S0", "S1", "S2"):
+        for kind, rtol in (("me_cvode_default", None), ("me_cvode_1e-7", 1e-7), ("cs", None)):
+            fmi_type = "CoSimulation" if kind == "cs" else "ModelExchange"
+            try:
+                cpus, rms = best_of(reps1, lambda: fmpy_interface(loop.unzipdir, layout, ME_T, fmi_type, rtol))
+                extra = {}
+                if kind != "cs":
+                    extra["nfev"], extra["events"] = me_counts(loop.unzipdir, layout, ME_T, rtol)
+                runs.append(record("fmpy_me", kind, layout, "default", None, 0.01, ME_T, cpus, rms, **extra))
+            except Exception as e:  # noqa: BLE001
+                runs.append(failed("fmpy_me", kind, layout, "default", None, 0.01, ME_T, e))
     loop.close()
 
     print(f"[py 3/3] SciPy reference model ({a.scipy_t} s simulated)", file=sys.stderr, flush=True)

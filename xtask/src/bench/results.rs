@@ -20,6 +20,10 @@ pub struct Run {
     pub cpu: Option<f64>,
     pub rms: Option<[f64; 6]>,
     pub error: Option<String>,
+    /// Model Exchange: the right-hand-side evaluations (fmi2GetDerivatives calls) and event
+    /// iterations of the run.
+    pub nfev: Option<u64>,
+    pub events: Option<u64>,
 }
 
 impl Run {
@@ -49,6 +53,8 @@ pub fn runs_of(doc: &Value) -> Vec<Run> {
                 <[f64; 6]>::try_from(v).ok()
             }),
             error: r["error"].as_str().map(String::from),
+            nfev: r["nfev"].as_u64(),
+            events: r["events"].as_u64(),
         })
         .collect()
 }

@@ -9,6 +9,7 @@ mod equal_accuracy;
 mod hotspots;
 mod intro;
 mod machine;
+mod model_exchange;
 mod observations;
 mod reproducing;
 mod road_modes;
@@ -67,6 +68,7 @@ pub fn render(r: &Report) -> String {
         w.push_str(include_str!("../templates/s9.md"));
         w.push_str(&format!("```text\n{}\n```\n", c.trim()));
     }
+    model_exchange::write(&mut w, r);
     reproducing::write(&mut w, r);
     w
 }
