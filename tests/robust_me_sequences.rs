@@ -291,8 +291,8 @@ impl World {
                 }
                 Op::SetStates { noise, short, nan } => {
                     let mut x = self.x;
-                    for i in 0..NX {
-                        x[i] += noise * self.nominal[i] * if i % 2 == 0 { 1.0 } else { -1.0 };
+                    for (i, (v, n)) in x.iter_mut().zip(&self.nominal).enumerate() {
+                        *v += noise * n * if i % 2 == 0 { 1.0 } else { -1.0 };
                     }
                     if *nan {
                         x[NX / 2] = f64::NAN;
