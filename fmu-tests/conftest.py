@@ -15,6 +15,30 @@ sys.path.insert(0, str(HERE))
 from hpis_names import RMS_NAMES  # noqa: E402  (re-exported for the test files)
 
 
+def _keep_fmpy_loggers_alive():
+    """fmpy's native logger proxy keeps one process-wide pointer to the last Python logger it
+    was given (`s_logger` in fmpy/logging), and every FMU on fmpy's default callbacks logs
+    through it. Once a `simulate_fmu(logger=...)` returns, that logger's ctypes thunk is freed,
+    and the next FMU that logs on the default callbacks jumps into freed memory (seen here as
+    a segfault in a later test). Keeping every instance's callbacks alive keeps the thunk valid."""
+    import fmpy.simulation as simulation
+
+    if getattr(simulation.instantiate_fmu, "_keeps_callbacks", False):
+        return
+    original, kept = simulation.instantiate_fmu, []
+
+    def instantiate_fmu(*args, **kwargs):
+        fmu = original(*args, **kwargs)
+        kept.append(getattr(fmu, "callbacks", None))
+        return fmu
+
+    instantiate_fmu._keeps_callbacks = True
+    simulation.instantiate_fmu = instantiate_fmu
+
+
+_keep_fmpy_loggers_alive()
+
+
 @pytest.fixture(scope="session")
 def fmu_path() -> str:
     path = os.environ.get("HPIS_FMU")

@@ -103,8 +103,16 @@ def test_tyre_damping_on_an_external_road_is_refused_in_model_exchange(fmu_path,
     """The road's rate is not an input in Model Exchange: refused, not run as another model."""
     from fmpy.fmi1 import FMICallException
 
+    messages = []
+
+    def logger(_env, _name, status, _category, message):
+        messages.append((status, message.decode()))
+
     with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
-        cvode(fmu_path, model_description, {"road_source": "external", "ct1": 300.0}, stop=1.0)
+        simulate(fmu_path, model_description, {"road_source": "external", "ct1": 300.0}, stop=1.0,
+                 fmi_type="ModelExchange", logger=logger)
+    assert any(s == 3 and m.startswith("fmi2ExitInitializationMode: ct1 = 300") and "Model Exchange" in m
+               for s, m in messages), messages
 
 
 def test_model_exchange_and_co_simulation_instances_coexist(fmu_path, model_description):

@@ -43,6 +43,13 @@ FMI2_CS_FUNCTIONS = {
     "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 }
+FMI2_ME_FUNCTIONS = {
+    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
+    "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
+}
+# Both interfaces, and nothing else (the standard's 44 functions).
+FMI2_FUNCTIONS = FMI2_CS_FUNCTIONS | FMI2_ME_FUNCTIONS
 
 # What a Windows 10 machine has without any runtime installed.
 WINDOWS_SYSTEM_DLLS = {
@@ -113,7 +120,7 @@ def test_linux64_exports_exactly_the_fmi2_functions(so):
         f = line.split()
         if len(f) >= 6 and "*UND*" not in line and f[1] in ("g", "w") and f[-1] != f[-2]:
             exported.add(f[-1])
-    assert exported == FMI2_CS_FUNCTIONS
+    assert exported == FMI2_FUNCTIONS
 
 
 def test_win64_imports_only_system_dlls(dll):
@@ -127,7 +134,7 @@ def test_win64_exports_exactly_the_fmi2_functions(dll):
     dump = run(["x86_64-w64-mingw32-objdump", "-p", str(dll)])
     table = dump.split("[Ordinal/Name Pointer] Table", 1)[1].split("\n\n", 1)[0]
     exported = set(re.findall(r"\[\s*\d+\]\s+(\S+)", table))
-    assert exported == FMI2_CS_FUNCTIONS
+    assert exported == FMI2_FUNCTIONS
 
 
 @pytest.mark.parametrize("binary", ["linux64", "win64"])
