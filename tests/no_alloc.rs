@@ -183,6 +183,13 @@ fn the_counting_allocator_sees_the_fmus_own_allocations() {
 #[test]
 fn do_step_does_not_allocate_at_10_ms_steps() {
     check(&[
+        // 1 ms: inside the 5 ms steps, from the step computed ahead.
+        Case {
+            layout: 3,
+            comm: 0.001,
+            road_ds: None,
+            stop: None,
+        },
         Case {
             layout: 1,
             comm: 0.01,

@@ -245,6 +245,8 @@ fn every_rms_follows_the_fine_signal_at_every_point_on_the_internal_road() {
         for speed in [10.0, 20.0] {
             check(layout, Road::Internal(speed), 0.005);
             check(layout, Road::Internal(speed), 0.0125);
+            // Communication points inside the 5 ms steps: served by the dense output.
+            check(layout, Road::Internal(speed), 0.001);
         }
     }
 }

@@ -1,8 +1,12 @@
 //! A running simulation of the half-car: the native Rust API, which the FMI adapter wraps.
 //!
-//! Internal steps lie on the grid `t_start + k*dt`. A target time between grid points splits
-//! that one step (the next call finishes it), and `t_start + t_settle` is a split point too, so
-//! the trajectory and the RMS do not depend on how a caller chops time.
+//! Internal steps lie on the grid `t_start + k*dt`. On the built-in road a target time between
+//! grid points does not shorten a step: the whole step is computed ahead and the outputs there
+//! come from its dense output (`dense`), so the trajectory does not depend on how a caller
+//! chops time and a master communicating more often than `dt` costs no extra steps. With the
+//! external road the inputs change at communication points, so a target time between grid
+//! points splits that one step (the next call finishes it). `t_start + t_settle` is a split
+//! point too.
 //!
 //! For Model Exchange the importer's integrator owns time and state instead: see
 //! [`continuous`].
@@ -10,6 +14,9 @@
 #![forbid(unsafe_code)]
 
 pub mod continuous;
+mod dense;
+
+use dense::Ahead;
 
 use crate::model::error::ModelError;
 use crate::model::halfcar::{Fault, Forces, NY, S0, S1, S2, State, Vehicle};
@@ -132,10 +139,20 @@ impl RunningRms {
 /// The right-hand side at the current state and road, kept from the end of the last step:
 /// the next step's first stage, the outputs and the events all need it.
 #[derive(Clone, Debug, PartialEq)]
-struct AtNow {
+pub(super) struct AtNow {
     k1: State,
     forces: Forces,
     road: RoadSample,
+}
+
+/// One internal step's result, not yet committed.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Stepped {
+    t1: f64,
+    y: State,
+    end: AtNow,
+    /// The running RMS after the step.
+    rms: RunningRms,
 }
 
 /// Everything derived from the parameters; rebuilt, never trusted from a snapshot.
@@ -185,6 +202,15 @@ pub struct Simulation {
     lifted: [bool; 2],
     /// Set for Model Exchange: the importer integrates, and `advance` is refused.
     continuous: Option<continuous::Continuous>,
+    /// The caller's time when it lies inside the internal step after `t` (built-in road): the
+    /// trajectory stays on the grid, and the outputs at this time come from `ahead`.
+    t_out: Option<f64>,
+    /// That step, computed ahead (rebuilt from the state when missing).
+    #[serde(skip)]
+    ahead: Option<Ahead>,
+    /// The outputs at `t_out`, once asked for (a master reads them one variable at a time).
+    #[serde(skip)]
+    inside: Option<(f64, Outputs)>,
     #[serde(skip)]
     derived: Derived,
     #[serde(skip)]
@@ -262,6 +288,9 @@ impl Simulation {
             engaged: [false; 2],
             lifted: [false; 2],
             continuous: None,
+            t_out: None,
+            ahead: None,
+            inside: None,
             derived,
             now: None,
             partial: PartialCoefs::default(),
@@ -272,20 +301,27 @@ impl Simulation {
         &self.params
     }
 
-    /// Current time [s].
+    /// Current time [s]: the caller's, which may lie inside the next internal step.
     pub fn time(&self) -> f64 {
-        self.t
+        self.t_out.unwrap_or(self.t)
     }
 
     pub fn statics(&self) -> &Statics {
         &self.derived.statics
     }
 
-    /// The state `[q, q', u]`.
+    /// The state `[q, q', u]` at the last internal step (`grid_time`).
     pub fn state(&self) -> &State {
         &self.y
     }
 
+    /// The time of the last internal step [s].
+    pub fn grid_time(&self) -> f64 {
+        self.t
+    }
+
+    /// The running RMS accumulated up to the last internal step (`grid_time`); the outputs
+    /// give it at the current time.
     pub fn rms(&self) -> &RunningRms {
         &self.rms
     }
@@ -307,6 +343,8 @@ impl Simulation {
                 self.derived.statics.x2_static,
             ],
         )?;
+        // The change takes effect now: the state must be at the current time.
+        self.step_to_caller()?;
         if veh.layout == Layout::S2 {
             let before = [self.y[8], self.y[9]];
             for i in 0..2 {
@@ -353,6 +391,7 @@ impl Simulation {
                 });
             }
         }
+        // (A step is computed ahead only on the built-in road, so there is none to finish.)
         if let Road::External(r) = &mut self.road {
             *r = ExternalRoad {
                 value,
@@ -392,9 +431,34 @@ impl Simulation {
         t_end: f64,
         on_event: &mut dyn FnMut(Event),
     ) -> Result<(), ModelError> {
+        let dense = matches!(self.road, Road::Internal(_));
+        self.advance_grid::<L>(t_end, dense, on_event)
+    }
+
+    /// Walks the grid to `t_end`; with `dense`, a `t_end` inside a step computes the whole
+    /// step ahead instead of splitting it.
+    fn advance_grid<const L: u8>(
+        &mut self,
+        t_end: f64,
+        dense: bool,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), ModelError> {
         let dt = self.params.dt;
         let t_settle = self.t_start + self.params.t_settle;
         let eps = 1e-12 * (1.0 + t_end.abs());
+        if self.t_out.is_some() {
+            let grid_next = self.t_start + (self.k + 1) as f64 * dt;
+            if t_end < grid_next - eps {
+                self.t_out = Some(t_end);
+                return Ok(());
+            }
+            let ahead = match self.ahead.take() {
+                Some(a) => a,
+                None => self.compute_ahead::<L>()?,
+            };
+            self.commit(ahead.step, grid_next);
+            self.t_out = None;
+        }
         while t_end - self.t > eps {
             let grid_next = self.t_start + (self.k + 1) as f64 * dt;
             let mut t_next = if grid_next <= t_end + eps {
@@ -402,73 +466,137 @@ impl Simulation {
             } else {
                 t_end
             };
-            if self.t < t_settle - eps && t_next > t_settle + eps {
+            let crosses_settle = self.t < t_settle - eps && grid_next > t_settle + eps;
+            if crosses_settle && t_next > t_settle + eps {
                 t_next = t_settle;
             }
-            let h = t_next - self.t;
             let now = match self.now.take() {
                 Some(now) => now,
                 None => self.eval_now::<L>()?,
             };
             self.watch(&now.forces, on_event);
-            let road = self.road.step(
-                self.t,
-                t_next,
-                &now.road,
-                self.derived.veh.has_tyre_damping(),
-                self.derived.road_cross,
+            if dense && !crosses_settle && t_next < grid_next - eps {
+                // The caller stops inside this step: take it whole, and serve `t_end` from it.
+                let step = self.take_step::<L>(grid_next, &now, t_settle, eps)?;
+                self.ahead = Some(Ahead { start: now, step });
+                self.inside = None;
+                self.t_out = Some(t_end);
+                return Ok(());
+            }
+            let step = self.take_step::<L>(t_next, &now, t_settle, eps)?;
+            self.commit(step, grid_next);
+        }
+        Ok(())
+    }
+
+    /// The internal step from `self.t` to `t_next`, from the right-hand side `now` at its start;
+    /// nothing is committed.
+    #[inline(always)]
+    fn take_step<const L: u8>(
+        &mut self,
+        t_next: f64,
+        now: &AtNow,
+        t_settle: f64,
+        eps: f64,
+    ) -> Result<Stepped, ModelError> {
+        let dt = self.params.dt;
+        let h = t_next - self.t;
+        let road = self.road.step(
+            self.t,
+            t_next,
+            &now.road,
+            self.derived.veh.has_tyre_damping(),
+            self.derived.road_cross,
+        );
+        // A step shorter than dt (at a communication point) needs its own S2 coefficients.
+        let coef = if L == S2 && (h - dt).abs() > eps {
+            &self.partial.get(h, &self.derived.veh)
+        } else {
+            &self.derived.coef
+        };
+        let veh = &self.derived.veh;
+        let y = step(&InLayout::<L>(veh), coef, &self.y, &now.k1, h, &road.stages)
+            .map_err(|f| self.fault(f, t_next))?;
+        if !y.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "the state",
+                t: t_next,
+            });
+        }
+        let mut k1 = [0.0; NY];
+        let forces = veh
+            .eval::<L>(&y, &road.end, &mut k1)
+            .map_err(|f| self.fault(f, t_next))?;
+        let mut rms = self.rms.clone();
+        if self.t >= t_settle - eps {
+            let statics = &self.derived.statics;
+            let (y0, y1) = (indices(&now.forces, statics), indices(&forces, statics));
+            rms.add_step(
+                &StepEnd {
+                    y: &y0,
+                    zr: now.road.zr,
+                    contact: self.contact(&now.forces),
+                },
+                &StepEnd {
+                    y: &y1,
+                    zr: road.end.zr,
+                    contact: self.contact(&forces),
+                },
+                &self.derived.couplings,
+                &road.integrals,
+                h,
             );
-            // A step shorter than dt (at a communication point) needs its own S2 coefficients.
-            let coef = if L == S2 && (h - dt).abs() > eps {
-                &self.partial.get(h, &self.derived.veh)
-            } else {
-                &self.derived.coef
-            };
-            let veh = &self.derived.veh;
-            let y = step(&InLayout::<L>(veh), coef, &self.y, &now.k1, h, &road.stages)
-                .map_err(|f| self.fault(f, t_next))?;
-            if !y.iter().all(|v| v.is_finite()) {
-                return Err(ModelError::NonFinite {
-                    what: "the state",
-                    t: t_next,
-                });
-            }
-            let mut k1 = [0.0; NY];
-            let forces = veh
-                .eval::<L>(&y, &road.end, &mut k1)
-                .map_err(|f| self.fault(f, t_next))?;
-            if self.t >= t_settle - eps {
-                let statics = &self.derived.statics;
-                let (y0, y1) = (indices(&now.forces, statics), indices(&forces, statics));
-                let (c0, c1) = (self.contact(&now.forces), self.contact(&forces));
-                self.rms.add_step(
-                    &StepEnd {
-                        y: &y0,
-                        zr: now.road.zr,
-                        contact: c0,
-                    },
-                    &StepEnd {
-                        y: &y1,
-                        zr: road.end.zr,
-                        contact: c1,
-                    },
-                    &self.derived.couplings,
-                    &road.integrals,
-                    h,
-                );
-            }
-            self.y = y;
-            self.t = t_next;
-            if t_next == grid_next {
-                self.k += 1;
-            }
-            self.now = Some(AtNow {
+        }
+        Ok(Stepped {
+            t1: t_next,
+            y,
+            end: AtNow {
                 k1,
                 forces,
                 road: road.end,
-            });
+            },
+            rms,
+        })
+    }
+
+    fn commit(&mut self, s: Stepped, grid_next: f64) {
+        self.y = s.y;
+        self.t = s.t1;
+        if s.t1 == grid_next {
+            self.k += 1;
         }
-        Ok(())
+        self.rms = s.rms;
+        self.now = Some(s.end);
+    }
+
+    /// The step ahead again, from the state (after a restore, or a change of parameters).
+    /// Watching the step's start again counts nothing twice: the counters count changes.
+    fn compute_ahead<const L: u8>(&mut self) -> Result<Ahead, ModelError> {
+        let t_settle = self.t_start + self.params.t_settle;
+        let grid_next = self.t_start + (self.k + 1) as f64 * self.params.dt;
+        let eps = 1e-12 * (1.0 + grid_next.abs());
+        let now = match self.now.take() {
+            Some(now) => now,
+            None => self.eval_now::<L>()?,
+        };
+        self.watch(&now.forces, &mut |_| {});
+        let step = self.take_step::<L>(grid_next, &now, t_settle, eps)?;
+        Ok(Ahead { start: now, step })
+    }
+
+    /// Brings the state to the caller's time inside a step computed ahead, by a step of that
+    /// length (the old way), before something changes from now on.
+    fn step_to_caller(&mut self) -> Result<(), ModelError> {
+        let Some(t_out) = self.t_out.take() else {
+            return Ok(());
+        };
+        self.ahead = None;
+        self.inside = None;
+        match self.params.layout {
+            Layout::S0 => self.advance_grid::<S0>(t_out, false, &mut |_| {}),
+            Layout::S1 => self.advance_grid::<S1>(t_out, false, &mut |_| {}),
+            Layout::S2 => self.advance_grid::<S2>(t_out, false, &mut |_| {}),
+        }
     }
 
     /// The right-hand side at the current state and road.
@@ -558,15 +686,92 @@ impl Simulation {
 
     /// The road under both wheels now.
     pub fn road_now(&mut self) -> Result<RoadSample, ModelError> {
-        self.road_at(self.t)
+        self.road_at(self.time())
     }
 
     /// The outputs at the current time.
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
+        if let Some(t) = self.t_out {
+            return self.outputs_inside(t);
+        }
         let now = self.at_now()?;
         let (f, road) = (now.forces, now.road);
-        let idx = indices(&f, &self.derived.statics);
+        let y = self.y;
         let rms = self.rms.rms();
+        self.outputs_of(&y, &f, &road, rms, self.t)
+    }
+
+    /// The outputs at `t` inside the step computed ahead: the state from its dense output,
+    /// the forces from the right-hand side there, the RMS over the part of the step up to `t`.
+    fn outputs_inside(&mut self, t: f64) -> Result<Outputs, ModelError> {
+        if let Some((at, out)) = &self.inside
+            && *at == t
+        {
+            return Ok(out.clone());
+        }
+        if self.ahead.is_none() {
+            let ahead = match self.params.layout {
+                Layout::S0 => self.compute_ahead::<S0>()?,
+                Layout::S1 => self.compute_ahead::<S1>()?,
+                Layout::S2 => self.compute_ahead::<S2>()?,
+            };
+            self.ahead = Some(ahead);
+        }
+        let a = self.ahead.as_ref().expect("just set");
+        let veh = &self.derived.veh;
+        let y = dense::state_at(veh, a, self.t, &self.y, t);
+        let start = a.start.clone();
+        let road = self.road.at(t);
+        let mut dy = [0.0; NY];
+        let f = self
+            .derived
+            .veh
+            .eval_any(&y, &road, &mut dy)
+            .map_err(|f| self.fault(f, t))?;
+        let mut rms = self.rms.clone();
+        let t_settle = self.t_start + self.params.t_settle;
+        if self.t >= t_settle - 1e-12 * (1.0 + t.abs()) {
+            let part = self.road.step(
+                self.t,
+                t,
+                &start.road,
+                self.derived.veh.has_tyre_damping(),
+                self.derived.road_cross,
+            );
+            let statics = &self.derived.statics;
+            let (y0, y1) = (indices(&start.forces, statics), indices(&f, statics));
+            rms.add_step(
+                &StepEnd {
+                    y: &y0,
+                    zr: start.road.zr,
+                    contact: self.contact(&start.forces),
+                },
+                &StepEnd {
+                    y: &y1,
+                    zr: road.zr,
+                    contact: self.contact(&f),
+                },
+                &self.derived.couplings,
+                &part.integrals,
+                t - self.t,
+            );
+        }
+        let out = self.outputs_of(&y, &f, &road, rms.rms(), t)?;
+        self.inside = Some((t, out.clone()));
+        Ok(out)
+    }
+
+    /// The outputs from the state, forces, road and RMS at time `t`.
+    fn outputs_of(
+        &self,
+        y: &State,
+        f: &Forces,
+        road: &RoadSample,
+        rms: Indices,
+        t: f64,
+    ) -> Result<Outputs, ModelError> {
+        let f = *f;
+        let idx = indices(&f, &self.derived.statics);
         let q0 = &self.derived.q_flat;
         let out = Outputs {
             body_acc: idx[0],
@@ -581,10 +786,10 @@ impl Simulation {
             rms_sws_rear: rms[3],
             rms_dtl_front: rms[4],
             rms_dtl_rear: rms[5],
-            body_heave: self.y[0] - q0[0],
-            body_pitch: self.y[1] - q0[1],
-            axle_heave_front: self.y[2] - q0[2],
-            axle_heave_rear: self.y[3] - q0[3],
+            body_heave: y[0] - q0[0],
+            body_pitch: y[1] - q0[1],
+            axle_heave_front: y[2] - q0[2],
+            axle_heave_rear: y[3] - q0[3],
             strut_force_front: f.strut[0],
             strut_force_rear: f.strut[1],
             isd_force_front: f.isd[0],
@@ -607,7 +812,7 @@ impl Simulation {
         if !reals.iter().all(|v| v.is_finite()) {
             return Err(ModelError::NonFinite {
                 what: "an output",
-                t: self.t,
+                t,
             });
         }
         Ok(out)
@@ -661,6 +866,17 @@ impl Simulation {
         {
             return Err(bad("its RMS accumulator does not match its time"));
         }
+        if let Some(t_out) = self.t_out {
+            let next = self.t_start + (self.k + 1) as f64 * self.params.dt;
+            let inside = self.t < t_out && t_out < next;
+            if !(inside && matches!(self.road, Road::Internal(_)) && self.continuous.is_none()) {
+                return Err(bad(
+                    "its time inside a step does not lie inside the next step",
+                ));
+            }
+        }
+        self.ahead = None;
+        self.inside = None;
         if !self.continuous_is_consistent() {
             return Err(bad(
                 "its Model Exchange event state does not match its time",
