@@ -24,6 +24,6 @@ pub mod fmi;
 
 pub use model::error::ModelError;
 pub use model::types::{
-    Inputs, Layout, Outputs, Params, RearTrack, RoadClass, RoadSource, Statics,
+    Inputs, Layout, Outputs, Params, RearTrack, RoadClass, RoadSource, Statics, StrutModel,
 };
 pub use sim::{Event, Simulation};

@@ -467,3 +467,242 @@ fn damping_only_ever_removes_energy() {
         prev = e;
     }
 }
+
+/// The exact stationary covariance of `dx = A x dt + B dW`: the Lyapunov equation
+/// `A P + P A^T + B B^T = 0`, solved as its Kronecker form in states scaled by a first
+/// solution's standard deviations (metres, newtons and radians differ by 1e7).
+fn lyapunov(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let solve = |a: &DMatrix<f64>, q: &DMatrix<f64>| {
+        let id = DMatrix::<f64>::identity(n, n);
+        let k = id.kronecker(a) + a.kronecker(&id);
+        let rhs = -nalgebra::DVector::from_column_slice(q.as_slice());
+        let p = k
+            .lu()
+            .solve(&rhs)
+            .expect("A is stable: no eigenvalue pair sums to 0");
+        DMatrix::from_column_slice(n, n, p.as_slice())
+    };
+    let p0 = solve(a, &(b * b.transpose()));
+    let sc = nalgebra::DVector::from_fn(n, |i, _| p0[(i, i)].abs().sqrt().max(1e-300));
+    let s = DMatrix::from_diagonal(&sc);
+    let si = DMatrix::from_diagonal(&sc.map(|v| 1.0 / v));
+    let bs = &si * b;
+    let ps = solve(&(&si * a * &s), &(&bs * bs.transpose()));
+    let p = &s * ps * &s;
+    (&p + p.transpose()) * 0.5
+}
+
+/// The six indices' exact stationary RMS of the linear strut (`strut_model = linear`, bilateral
+/// tyres, no stop reached), written out from docs/MODEL.md: `M q'' = -G^T (K G q + C G q' + u)
+/// + E^T Kt (zr - E q)` about static, with `K = diag(k_static)` from the closed form, `C` the
+/// linear dampers (`c0`, plus `c` in S1), S1's inerters in `M`, S2's branch `u' = c x'' -
+/// (c/b) u`; the road ISO's filtered white noise in time, `zr' = -alpha zr + beta w`, one state
+/// for `rear_track = same`, two for `independent`.
+fn linear_theory_rms(p: &Params) -> [f64; 6] {
+    let (_, k, _) = closed_form(p);
+    let same = p.rear_track == hpis::RearTrack::Same;
+    let nr = if same { 1 } else { 2 };
+    let s2 = p.layout == Layout::S2;
+    let nu = if s2 { 2 } else { 0 };
+    let n = 8 + nu + nr;
+    let (iu, ir) = (8, 8 + nu);
+    let g = DMatrix::from_row_slice(2, 4, &[-1.0, p.a, 1.0, 0.0, -1.0, -p.b, 0.0, 1.0]);
+    let e = DMatrix::from_row_slice(2, 4, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    let diag = |v: [f64; 2]| DMatrix::from_diagonal(&nalgebra::DVector::from_vec(v.to_vec()));
+    let c_isd = [p.c1, p.c2];
+    let c_strut = if p.layout != Layout::S0 && p.c_replaces_orifice {
+        [0.0; 2]
+    } else {
+        [p.c0; 2]
+    };
+    let c_par = if p.layout == Layout::S1 {
+        [c_strut[0] + c_isd[0], c_strut[1] + c_isd[1]]
+    } else {
+        c_strut
+    };
+    let kt = diag([p.kt1, p.kt2]);
+    let mut m = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![p.m3, p.J, p.m1, p.m2]));
+    if p.layout == Layout::S1 {
+        m += g.transpose() * diag([p.b1, p.b2]) * &g;
+    }
+    let minv = m.try_inverse().unwrap();
+    // zr = R r: both wheels on one road state, or one each.
+    let rsel = if same {
+        DMatrix::from_element(2, 1, 1.0)
+    } else {
+        DMatrix::identity(2, 2)
+    };
+    let gd = match p.road_class {
+        hpis::RoadClass::A => 16e-6,
+        hpis::RoadClass::B => 64e-6,
+        hpis::RoadClass::C => 256e-6,
+        _ => panic!("the test uses classes A-C"),
+    };
+    let (n0, u) = (0.1, p.speed);
+    let alpha = 2.0 * std::f64::consts::PI * p.n00 * u;
+    let beta = 2f64.sqrt() * std::f64::consts::PI * n0 * (gd * u).sqrt();
+    // Generalised force Q = Qx x (linear in the state).
+    let mut qx = DMatrix::<f64>::zeros(4, n);
+    qx.view_mut((0, 0), (4, 4))
+        .copy_from(&(-(g.transpose() * diag(k) * &g) - e.transpose() * &kt * &e));
+    qx.view_mut((0, 4), (4, 4))
+        .copy_from(&(-(g.transpose() * diag(c_par) * &g)));
+    if s2 {
+        qx.view_mut((0, iu), (4, 2)).copy_from(&(-g.transpose()));
+    }
+    qx.view_mut((0, ir), (4, nr))
+        .copy_from(&(e.transpose() * &kt * &rsel));
+    let qdd = &minv * qx;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, nr);
+    for i in 0..4 {
+        a[(i, 4 + i)] = 1.0;
+    }
+    a.view_mut((4, 0), (4, n)).copy_from(&qdd);
+    if s2 {
+        let xdd = &g * &qdd;
+        for i in 0..2 {
+            for j in 0..n {
+                a[(iu + i, j)] = c_isd[i] * xdd[(i, j)];
+            }
+            a[(iu + i, iu + i)] -= c_isd[i] / [p.b1, p.b2][i];
+        }
+    }
+    for r in 0..nr {
+        a[(ir + r, ir + r)] = -alpha;
+        b[(ir + r, r)] = beta;
+    }
+    let pcov = lyapunov(&a, &b);
+    // Indices as rows of C: accelerations, working spaces, kt*(zu - zr).
+    let mut c = DMatrix::<f64>::zeros(6, n);
+    c.view_mut((0, 0), (2, n)).copy_from(&qdd.rows(0, 2));
+    c.view_mut((2, 0), (2, 4)).copy_from(&g);
+    c.view_mut((4, 0), (2, 4)).copy_from(&(&kt * &e));
+    c.view_mut((4, ir), (2, nr)).copy_from(&(-(&kt * &rsel)));
+    let var = &c * pcov * c.transpose();
+    std::array::from_fn(|j| var[(j, j)].sqrt())
+}
+
+#[test]
+fn the_linear_strut_has_the_exact_stationary_rms_of_linear_theory() {
+    // Bilateral tyres and no stop reached: the whole car is linear. Long runs over many road
+    // seeds estimate the stationary RMS; their spread gives the standard error.
+    let cases = [
+        (Layout::S0, hpis::RearTrack::Same, 6000.0, false),
+        (Layout::S1, hpis::RearTrack::Independent, 3000.0, false),
+        (Layout::S2, hpis::RearTrack::Same, 2000.0, true),
+    ];
+    for (layout, rear_track, c0, replaces) in cases {
+        let p = Params {
+            layout,
+            strut_model: hpis::StrutModel::Linear,
+            c0,
+            c_replaces_orifice: replaces,
+            tyre_one_sided: false,
+            rear_track,
+            road_class: hpis::RoadClass::B,
+            road_ds: 0.005,
+            speed: 10.0,
+            t_settle: 20.0,
+            ..Params::default()
+        };
+        let theory = linear_theory_rms(&p);
+        let seeds = 1..=32u32;
+        let runs: Vec<[f64; 6]> = seeds
+            .clone()
+            .map(|seed| {
+                let mut s = Simulation::new(
+                    Params {
+                        seed: seed as i32,
+                        ..p.clone()
+                    },
+                    0.0,
+                    &Inputs::default(),
+                )
+                .unwrap();
+                s.advance(1020.0, &mut |_| {}).unwrap();
+                assert_eq!(
+                    s.outputs().unwrap().stop_engagements,
+                    0,
+                    "{layout:?}: a stop"
+                );
+                s.rms().rms()
+            })
+            .collect();
+        let ns = runs.len() as f64;
+        for j in 0..6 {
+            let ms: Vec<f64> = runs.iter().map(|r| r[j] * r[j]).collect();
+            let mean_ms = ms.iter().sum::<f64>() / ns;
+            let rms: Vec<f64> = runs.iter().map(|r| r[j]).collect();
+            let mean = rms.iter().sum::<f64>() / ns;
+            let sd = (rms.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (ns - 1.0)).sqrt();
+            let se = sd / ns.sqrt() / mean;
+            let rel = mean_ms.sqrt() / theory[j] - 1.0;
+            eprintln!(
+                "{layout:?} {j}: {:+.3} % (se {:.3} %)",
+                100.0 * rel,
+                100.0 * se
+            );
+            // 4 standard errors, plus 0.3 % for the sampled piecewise-linear road and dt.
+            assert!(
+                rel.abs() < 4.0 * se + 0.003,
+                "{layout:?} index {j}: {} vs theory {} ({:+.3} %, se {:.3} %)",
+                mean_ms.sqrt(),
+                theory[j],
+                100.0 * rel,
+                100.0 * se
+            );
+            assert!(
+                se < 0.01,
+                "{layout:?} index {j}: se {se} too loose to mean anything"
+            );
+        }
+    }
+}
+
+/// The nonlinear strut (the default) is what it was: the native simulation reproduces the
+/// golden result, written by the FMU before the linear strut existed, bit for bit.
+#[test]
+fn the_nonlinear_strut_reproduces_the_golden_result_bit_for_bit() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu-tests/golden/hpis_ref.csv"),
+    )
+    .unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let p = Params {
+        strut_model: hpis::StrutModel::Nonlinear,
+        ..Params::default()
+    };
+    assert_eq!(p, Params::default(), "nonlinear is the default");
+    let mut s = Simulation::new(p, 0.0, &Inputs::default()).unwrap();
+    let mut rows = 0;
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        s.advance(v[0], &mut |_| {}).unwrap();
+        let o = s.outputs().unwrap();
+        let got = [
+            ("body_acc", o.body_acc),
+            ("pitch_acc", o.pitch_acc),
+            ("sws_front", o.sws_front),
+            ("sws_rear", o.sws_rear),
+            ("dtl_front", o.dtl_front),
+            ("dtl_rear", o.dtl_rear),
+            ("rms_body_acc", o.rms_body_acc),
+            ("rms_pitch_acc", o.rms_pitch_acc),
+            ("rms_sws_front", o.rms_sws_front),
+            ("rms_sws_rear", o.rms_sws_rear),
+            ("rms_dtl_front", o.rms_dtl_front),
+            ("rms_dtl_rear", o.rms_dtl_rear),
+            ("strut_force_front", o.strut_force_front),
+            ("strut_force_rear", o.strut_force_rear),
+        ];
+        for (name, g) in got {
+            assert_eq!(g, v[col(name)], "t = {}: {name}", v[0]);
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 201);
+}

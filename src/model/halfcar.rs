@@ -7,7 +7,7 @@
 
 use super::road::RoadSample;
 use super::strut::{NearSingular, PowNegR, Strut, orifice_cp};
-use super::types::{Layout, Params};
+use super::types::{Layout, Params, StrutModel};
 use nalgebra::{Matrix2x4, Matrix4, SMatrix, Vector4};
 
 /// Length of the state vector `[q(4), q'(4), u(2)]`.
@@ -86,8 +86,28 @@ impl Vehicle {
             x_rebound: p.x_rebound,
             k_stop: p.k_stop,
             c_stop: p.c_stop,
+            linear: None,
         };
         let mass = [p.m3, p.J, p.m1, p.m2];
+        let (a, b, w) = (p.a, p.b, p.m3 * p.g);
+        let loads = [w * b / (a + b), w * a / (a + b)];
+        let struts = std::array::from_fn(|i| match p.strut_model {
+            StrutModel::Nonlinear => strut,
+            // The tangent where the gas alone carries the static load, which is the static
+            // position whenever the simulation accepts one (no stop engaged there). A load the
+            // gas law cannot carry keeps the nonlinear strut, whose equilibrium then fails
+            // with the message that names the cause.
+            StrutModel::Linear => {
+                let c0 = if isd_layout && p.c_replaces_orifice {
+                    0.0
+                } else {
+                    p.c0
+                };
+                strut
+                    .linearised(strut.gas_compression_for(loads[i]), c0)
+                    .unwrap_or(strut)
+            }
+        });
         let mut v = Vehicle {
             layout: p.layout,
             a: p.a,
@@ -95,7 +115,7 @@ impl Vehicle {
             mass,
             inv_mass: mass.map(|m| 1.0 / m),
             minv: [[0.0; 4]; 4],
-            strut: [strut; 2],
+            strut: struts,
             inertance: [0.0; 2],
             damping: [0.0; 2],
             kt: [p.kt1, p.kt2],
@@ -378,6 +398,9 @@ impl Vehicle {
             let gi = g.row(i);
             let ks = s.gas_stiffness(xs[i]) + s.k_stop;
             let mut cs = s.c_stop;
+            if s.linear.is_some() {
+                cs += s.cp;
+            }
             if self.layout == Layout::S1 {
                 cs += self.damping[i];
             }

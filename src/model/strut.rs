@@ -51,6 +51,15 @@ impl PowNegR {
     }
 }
 
+/// The gas law's tangent at the static compression: `strut_model = linear` (docs/MODEL.md §2.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangent {
+    /// Static compression and the gas force and stiffness there.
+    pub x: f64,
+    pub force: f64,
+    pub k: f64,
+}
+
 /// Constants of one strut, derived once from the parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Strut {
@@ -61,8 +70,11 @@ pub struct Strut {
     /// Polytropic exponent.
     pub r: f64,
     pub pow: PowNegR,
-    /// Orifice coefficient in use (0 when the ISD damper replaces the orifice).
+    /// Orifice coefficient in use (0 when the ISD damper replaces the orifice): `Cp`, or with a
+    /// linear strut the damping `c0`.
     pub cp: f64,
+    /// `Some`: the linear strut, its gas spring this tangent and its orifice `cp*v`.
+    pub linear: Option<Tangent>,
     /// Smallest gas volume ratio the gas law may be evaluated at.
     pub ratio_min: f64,
     pub x_jounce: f64,
@@ -87,6 +99,9 @@ impl Strut {
     /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law.
     #[inline(always)]
     pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
+        if let Some(t) = &self.linear {
+            return Ok(t.force + t.k * (x - t.x));
+        }
         let w = self.volume_ratio(x);
         if w.is_nan() || w < self.ratio_min {
             return Err(NearSingular { ratio: w });
@@ -94,8 +109,23 @@ impl Strut {
         Ok(self.f0 * self.pow.eval(w))
     }
 
+    /// The linear strut of this one: the gas law's tangent at compression `x` (the nonlinear
+    /// law, evaluated there once), orifice coefficient `c0`.
+    pub fn linearised(&self, x: f64, c0: f64) -> Result<Strut, NearSingular> {
+        let force = self.gas_force(x)?;
+        let k = self.gas_stiffness(x);
+        Ok(Strut {
+            cp: c0,
+            linear: Some(Tangent { x, force, k }),
+            ..*self
+        })
+    }
+
     /// `dF_gas/dx = A1*P0*kappa*r/H0 * w^(-r-1)`.
     pub fn gas_stiffness(&self, x: f64) -> f64 {
+        if let Some(t) = &self.linear {
+            return t.k;
+        }
         let w = self.volume_ratio(x);
         self.f0 * self.kappa_h * self.r * w.powf(-self.r - 1.0)
     }
@@ -108,6 +138,9 @@ impl Strut {
     /// `Cp*v*|v|^0.75`, with `|v|^0.75 = sqrt(|v|)*sqrt(sqrt(|v|))` (exact, and cheap).
     #[inline(always)]
     pub fn orifice_force(&self, v: f64) -> f64 {
+        if self.linear.is_some() {
+            return self.cp * v;
+        }
         let s = v.abs().sqrt();
         self.cp * v * (s * s.sqrt())
     }
@@ -156,7 +189,28 @@ mod tests {
             x_rebound: -0.10,
             k_stop: 5e6,
             c_stop: 2e4,
+            linear: None,
         }
+    }
+
+    #[test]
+    fn the_linear_strut_is_the_tangent_and_a_linear_damper() {
+        let s = table1();
+        let xs = 0.03;
+        let l = s.linearised(xs, 2500.0).unwrap();
+        assert_eq!(l.gas_force(xs).unwrap(), s.gas_force(xs).unwrap());
+        assert_eq!(l.gas_stiffness(0.1), s.gas_stiffness(xs));
+        let dx = 0.02;
+        let want = s.gas_force(xs).unwrap() + s.gas_stiffness(xs) * dx;
+        assert!((l.gas_force(xs + dx).unwrap() - want).abs() < 1e-9 * want);
+        // Far from static the tangent and the power law part: stiffening is what it drops.
+        assert!(l.gas_force(0.1).unwrap() < s.gas_force(0.1).unwrap());
+        assert_eq!(l.orifice_force(0.4), 2500.0 * 0.4);
+        assert_eq!(l.orifice_force(-0.4), -2500.0 * 0.4);
+        // No singularity on a line: the linear strut evaluates where the gas law refuses.
+        assert!(l.gas_force(0.95 / s.kappa_h).is_ok());
+        // The stops are the same.
+        assert_eq!(l.stop_force(0.13, 0.1), s.stop_force(0.13, 0.1));
     }
 
     #[test]

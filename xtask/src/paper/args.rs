@@ -108,12 +108,31 @@ impl SettingsArgs {
 /// `cargo xtask calibrate`: writes presets/paper.toml and presets/paper.calibration.json.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// Evaluations per rear-track mode.
+    /// Evaluations per rear-track mode (with --joint: per hypothesis and seed).
     #[arg(long, value_name = "N", default_value_t = 30000)]
     pub budget: usize,
-    /// A rear-track mode to fit (repeatable; default: both).
-    #[arg(long = "mode", value_name = "MODE", value_parser = super::calibrate::MODES)]
+    /// A rear-track mode to fit (repeatable; default: delayed and same, with --joint all three).
+    #[arg(long = "mode", value_name = "MODE", value_parser = super::calibrate::ALL_MODES)]
     pub modes: Vec<String>,
+    /// Fit S0, S1 and S2 at Table 2's X to all of Table 3, per hypothesis; writes
+    /// presets/paper_joint.toml and results/calibration/joint-T<stop>/.
+    #[arg(long)]
+    pub joint: bool,
+    /// With --joint: simulated seconds per run (default: the study's 120).
+    #[arg(long, value_name = "SECONDS")]
+    pub stop: Option<f64>,
+    /// With --joint: c_replaces_orifice value to fit (repeatable; default: both).
+    #[arg(long = "replaces", value_name = "BOOL")]
+    pub replaces: Vec<bool>,
+    /// With --joint: a reading of Table 2's S1 c2 (repeatable; default: 316.1 and 7316.1).
+    #[arg(long = "s1-c2", value_name = "N.s/m")]
+    pub s1_c2: Vec<f64>,
+    /// With --joint: a strut_model to fit (repeatable; default: both).
+    #[arg(long = "strut", value_name = "MODEL", value_parser = super::joint::STRUT_MODELS)]
+    pub struts: Vec<String>,
+    /// With --joint: a search seed (repeatable; default: 1).
+    #[arg(long = "seed", value_name = "N")]
+    pub seeds: Vec<u64>,
     /// Report the fit without writing the preset.
     #[arg(long)]
     pub no_write: bool,

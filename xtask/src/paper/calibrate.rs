@@ -116,6 +116,8 @@ const HEADER: Templates = Templates(include_str!("templates/calibration.md"));
 /// Largest static strut compression (either sign) accepted [m].
 pub const MAX_STATIC: f64 = 0.05;
 pub const MODES: [&str; 2] = ["delayed", "same"];
+/// Every rear-track mode (`--joint` fits `independent` too).
+pub const ALL_MODES: [&str; 3] = ["delayed", "same", "independent"];
 
 /// Extra outputs read with the six RMS values.
 const EXTRA: [&str; 4] = [
@@ -341,7 +343,7 @@ fn fit_mode(
 }
 
 /// Round for the preset file (5 significant digits is far below what the fit resolves).
-fn round5(v: f64) -> String {
+pub fn round5(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
@@ -379,6 +381,9 @@ fn residual_lines(fit: &ModeFit) -> Vec<String> {
 
 /// `cargo xtask calibrate`.
 pub fn run(a: &CalibrateArgs) -> Result<(), String> {
+    if a.joint {
+        return super::joint::run(a);
+    }
     let started = Instant::now();
     let budget = a.budget;
     let dry = a.no_write;

@@ -19,6 +19,7 @@ mod calibrate;
 mod cases;
 mod evidence;
 mod history;
+mod joint;
 mod plots;
 mod preset;
 mod progress;
