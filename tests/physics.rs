@@ -494,11 +494,11 @@ fn lyapunov(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// The six indices' exact stationary RMS of the linear strut (`strut_model = linear`, bilateral
-/// tyres, no stop reached), written out from docs/MODEL.md: `M q'' = -G^T (K G q + C G q' + u)
-/// + E^T Kt (zr - E q)` about static, with `K = diag(k_static)` from the closed form, `C` the
-/// linear dampers (`c0`, plus `c` in S1), S1's inerters in `M`, S2's branch `u' = c x'' -
-/// (c/b) u`; the road ISO's filtered white noise in time, `zr' = -alpha zr + beta w`, one state
-/// for `rear_track = same`, two for `independent`.
+/// tyres, no stop reached), written out from docs/MODEL.md: about static,
+/// `M q'' = -G^T (K G q + C G q' + u) + E^T Kt (zr - E q)` with `K = diag(k_static)` from the
+/// closed form, `C` the linear dampers (`c0`, plus `c` in S1), S1's inerters in `M`, S2's
+/// branch `u' = c x'' - (c/b) u`; the road ISO's filtered white noise in time,
+/// `zr' = -alpha zr + beta w`, one state for `rear_track = same`, two for `independent`.
 fn linear_theory_rms(p: &Params) -> [f64; 6] {
     let (_, k, _) = closed_form(p);
     let same = p.rear_track == hpis::RearTrack::Same;

@@ -424,10 +424,10 @@ fn residual_table(f: &JointFit) -> String {
         s.push_str("---|");
     }
     s.push_str("---|\n");
-    for r in 0..3 {
-        let _ = write!(s, "| {} |", ROWS[r]);
-        for k in 0..6 {
-            let _ = write!(s, " {} |", pct(f.residual[r][k]));
+    for (r, row) in ROWS.iter().enumerate() {
+        let _ = write!(s, "| {row} |");
+        for v in &f.residual[r] {
+            let _ = write!(s, " {} |", pct(*v));
         }
         let _ = writeln!(s, " {:.4} |", f.row_f[r]);
     }
