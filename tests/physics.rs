@@ -706,3 +706,69 @@ fn the_nonlinear_strut_reproduces_the_golden_result_bit_for_bit() {
     }
     assert_eq!(rows, 201);
 }
+
+/// A linear car's percentages do not depend on speed: above the road's cut-off `n00` its input
+/// is white in velocity with an intensity proportional to speed, so every index's variance
+/// scales alike. With the linear strut the FMU's long runs give the same percentages at 10, 15
+/// and 20 m/s within their statistical error, and the exact theory moves by under 1 point.
+#[test]
+fn the_linear_struts_percentages_do_not_depend_on_speed() {
+    let base = Params {
+        strut_model: hpis::StrutModel::Linear,
+        tyre_one_sided: false,
+        rear_track: hpis::RearTrack::Same,
+        road_ds: 0.005,
+        t_settle: 20.0,
+        ..Params::default()
+    };
+    // S2 at the paper's Table 2 point against S0.
+    let s2 = Params {
+        layout: Layout::S2,
+        b1: 2785.9,
+        b2: 2940.0,
+        c1: 2930.5,
+        c2: 2800.0,
+        ..base.clone()
+    };
+    let s0 = Params {
+        layout: Layout::S0,
+        ..base
+    };
+    let mut theory_pct = Vec::new();
+    for speed in [10.0, 15.0, 20.0] {
+        let at = |p: &Params| Params { speed, ..p.clone() };
+        let (t0, t2) = (linear_theory_rms(&at(&s0)), linear_theory_rms(&at(&s2)));
+        let theory: [f64; 6] = std::array::from_fn(|j| 100.0 * (1.0 - t2[j] / t0[j]));
+        // Paired runs (the same road for S0 and S2): the spread of the per-seed percentage.
+        let runs: Vec<[f64; 6]> = (1..=16)
+            .map(|seed| {
+                let run = |p: &Params| rms_of(Params { seed, ..at(p) }, 520.0);
+                let (r0, r2) = (run(&s0), run(&s2));
+                std::array::from_fn(|j| 100.0 * (1.0 - r2[j] / r0[j]))
+            })
+            .collect();
+        for j in 0..6 {
+            let n = runs.len() as f64;
+            let mean = runs.iter().map(|r| r[j]).sum::<f64>() / n;
+            let sd = (runs.iter().map(|r| (r[j] - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+            let se = sd / n.sqrt();
+            eprintln!(
+                "{speed} m/s index {j}: FMU {mean:+.2} % (se {se:.2}), theory {:+.2} %",
+                theory[j]
+            );
+            assert!(
+                (mean - theory[j]).abs() < 4.0 * se + 0.3,
+                "{speed} m/s index {j}: {mean} vs {}",
+                theory[j]
+            );
+        }
+        theory_pct.push(theory);
+    }
+    for j in 0..6 {
+        let (lo, hi) = theory_pct
+            .iter()
+            .map(|t| t[j])
+            .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        assert!(hi - lo < 1.0, "index {j}: {lo} to {hi} points over speed");
+    }
+}
