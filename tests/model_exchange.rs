@@ -4,7 +4,9 @@
 //! built `.fmu` in `fmu-tests/test_model_exchange.py`.
 
 use hpis::sim::continuous::{EVENT_INDICATORS, STATES};
-use hpis::{Inputs, Layout, Params, RoadSource, Simulation};
+use hpis::{Inputs, Layout, Params, RoadSource, Simulation, StrutModel};
+
+const STRUTS: [StrutModel; 2] = [StrutModel::Nonlinear, StrutModel::Linear];
 
 fn me_sim(p: Params) -> Simulation {
     let mut sim = Simulation::new(p, 0.0, &Inputs::default()).expect("valid parameters");
@@ -57,9 +59,13 @@ fn rk4(sim: &mut Simulation, t_end: f64, h: f64) -> usize {
 
 #[test]
 fn the_static_equilibrium_has_zero_derivatives_on_a_flat_road() {
-    for layout in [Layout::S0, Layout::S1, Layout::S2] {
+    for (layout, strut_model) in [Layout::S0, Layout::S1, Layout::S2]
+        .into_iter()
+        .flat_map(|l| STRUTS.map(|m| (l, m)))
+    {
         let p = Params {
             layout,
+            strut_model,
             road_source: RoadSource::External,
             ..Params::default()
         };
@@ -67,7 +73,7 @@ fn the_static_equilibrium_has_zero_derivatives_on_a_flat_road() {
         let dx = sim.derivatives().unwrap();
         // Accelerations against g and the static tyre load (~6e4 N / 550 kg ~ 100 m/s^2).
         for (i, d) in dx.iter().enumerate() {
-            assert!(d.abs() < 1e-9, "{layout:?}: der {i} = {d}");
+            assert!(d.abs() < 1e-9, "{layout:?} {strut_model:?}: der {i} = {d}");
         }
     }
 }
@@ -114,10 +120,15 @@ fn the_rms_integrals_start_at_the_time_event_and_grow_by_the_squared_indices() {
 #[test]
 fn rk4_through_the_continuous_face_agrees_with_the_stepping_solver() {
     // The same right-hand side two ways: the fixed-step solver at dt = 0.25 ms (exact road
-    // integrals, exponential S2 branch) and plain RK4 over fmi2GetDerivatives at 1 ms.
-    for layout in [Layout::S0, Layout::S1, Layout::S2] {
+    // integrals, exponential S2 branch) and plain RK4 over fmi2GetDerivatives at 1 ms; both
+    // strut models (the linear one has the same stops and so the same events).
+    for (layout, strut_model) in [Layout::S0, Layout::S1, Layout::S2]
+        .into_iter()
+        .flat_map(|l| STRUTS.map(|m| (l, m)))
+    {
         let p = Params {
             layout,
+            strut_model,
             ..Params::default()
         };
         let mut cs = Simulation::new(
@@ -136,7 +147,10 @@ fn rk4_through_the_continuous_face_agrees_with_the_stepping_solver() {
         let (a, b) = (cs.rms().rms(), me.rms().rms());
         for j in 0..6 {
             let rel = b[j] / a[j] - 1.0;
-            assert!(rel.abs() < 1e-3, "{layout:?} index {j}: {rel:+.2e}");
+            assert!(
+                rel.abs() < 1e-3,
+                "{layout:?} {strut_model:?} index {j}: {rel:+.2e}"
+            );
         }
     }
 }
