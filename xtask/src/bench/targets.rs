@@ -10,6 +10,8 @@ pub const EQUAL_ACCURACY_MIN: f64 = 0.5;
 pub const ABI_MIN: f64 = 0.95;
 /// Evaluations on 2 threads over 1.
 pub const THREADS_MIN: f64 = 1.8;
+/// The .fmu at 1 ms communication steps over its own 10 ms rate (default road).
+pub const COMM_1MS_MIN: f64 = 0.8;
 
 /// The targets' measured values (None: not measured).
 pub struct Targets {
@@ -32,6 +34,8 @@ pub struct Targets {
     pub abi_ratios: Vec<(String, String, Option<f64>)>,
     pub thread_fmu: Option<f64>,
     pub thread_native: Option<f64>,
+    /// Per layout on the default road: the .fmu's rate at 1 ms over its rate at 10 ms.
+    pub comm_1ms: Vec<(String, Option<f64>)>,
     pub default_road_best: Option<Run>,
 }
 
@@ -49,6 +53,10 @@ impl Targets {
                 .iter()
                 .any(|(_, _, r)| r.is_none_or(|r| r < ABI_MIN))
             || self.thread_fmu.is_none_or(|r| r < THREADS_MIN)
+            || self
+                .comm_1ms
+                .iter()
+                .any(|(_, r)| r.is_none_or(|r| r < COMM_1MS_MIN))
     }
 }
 
@@ -105,7 +113,18 @@ pub fn targets(res: &Results) -> Targets {
             abi_ratios.push((l.to_string(), road.to_string(), r));
         }
     }
+    let comm_1ms = LAYOUTS
+        .iter()
+        .map(|l| {
+            let at = |c| {
+                res.rust("headline", "fmu", l, "default", res.default_dt, Some(c))
+                    .and_then(Run::rate)
+            };
+            (l.to_string(), at(0.001).zip(at(0.01)).map(|(a, b)| a / b))
+        })
+        .collect();
     Targets {
+        comm_1ms,
         equal_accuracy: over(fmu_shared, false),
         equal_accuracy_own: over(fmu_own, false),
         equal_accuracy_road_gen: over(fmu_own, true),

@@ -63,6 +63,18 @@ fn communication_step(w: &mut String, res: &Results) {
     } else {
         include_str!("../templates/obs_comm_step_same.md")
     });
+    if d == 0.0 {
+        // Bit for bit: the dense output served the points inside the steps.
+        w.push_str(&fill(
+            include_str!("../templates/obs_comm_step_dense.md"),
+            &[
+                ("dt0", ms_num(dt0)),
+                ("lo", format!("{lo:.2}")),
+                ("hi", format!("{hi:.2}")),
+            ],
+        ));
+        return;
+    }
     w.push_str(&fill(
         include_str!("../templates/obs_comm_step.md"),
         &[

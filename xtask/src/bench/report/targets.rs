@@ -5,7 +5,7 @@ use super::super::format::{
 };
 use super::super::kernel::Kernel;
 use super::super::results::{Results, Run, close};
-use super::super::targets::{ABI_MIN, EQUAL_ACCURACY_MIN, THREADS_MIN, Targets};
+use super::super::targets::{ABI_MIN, COMM_1MS_MIN, EQUAL_ACCURACY_MIN, THREADS_MIN, Targets};
 use super::{Report, accuracy_pct, fill};
 use std::fmt::Write as _;
 
@@ -181,6 +181,17 @@ pub fn write(w: &mut String, r: &Report) {
             ),
         ],
     ));
+    for (layout, ratio) in &tg.comm_1ms {
+        w.push_str(&fill(
+            include_str!("../templates/targets_comm_1ms.md"),
+            &[
+                ("min", format!("{COMM_1MS_MIN}")),
+                ("layout", layout.clone()),
+                ("ratio", ratio_s(*ratio)),
+                ("verdict", status(ratio.map(|x| x >= COMM_1MS_MIN)).into()),
+            ],
+        ));
+    }
     if res.kernel.is_none() {
         w.push_str(include_str!("../templates/targets_no_kernel.md"));
     }
