@@ -356,6 +356,9 @@ Cp = 1e-10 => simulates
 Cp = 1e10 => step Error: at t = # s the front strut is compressed to x = # m: gas volume ratio # - kappa*x/H# = # i
 Cp = 1e300 => step Error: at t = # s the state became NaN or infinite (the step diverged)
 Cp = 1.7976931348623157e308 => step Error: at t = # s the state became NaN or infinite (the step diverged)
+c0 = 5e-324 => simulates
+c0 = 1e-300 => simulates
+c0 = 1e-10 => simulates
 rho = 5e-324 => simulates
 rho = 1e-300 => simulates
 rho = 1e-10 => simulates
