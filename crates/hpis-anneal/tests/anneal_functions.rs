@@ -166,9 +166,15 @@ fn without_local_search_there_is_no_polish_and_the_result_is_coarser() {
     );
     assert!(!without.config.improvements.local_search);
     assert_eq!(without.polish_stop, StopReason::Skipped);
-    assert!(without.polish.is_empty());
-    assert!(without.history.iter().all(|h| h.phase != Phase::Polish));
-    assert_eq!(without.counts.evaluations, 3_000);
+    assert!(without.polish.is_empty() && without.early_polish.is_empty());
+    assert!(
+        without
+            .history
+            .iter()
+            .all(|h| h.phase != Phase::Polish && h.phase != Phase::EarlyPolish)
+    );
+    assert!(!with.early_polish.is_empty());
+    assert!(without.counts.evaluations <= 3_000);
     let (fw, fo) = (with.best.unwrap().f, without.best.unwrap().f);
     assert!(fw < fo / 100.0, "with local search {fw}, without {fo}");
 }
@@ -289,10 +295,22 @@ fn with_every_improvement_off_it_still_runs() {
         memory: false,
         parallel: false,
     };
-    let r = solve(&branin, &[(-5.0, 10.0), (0.0, 15.0)], 1_000, 1, none);
+    let space = SearchBox::unnamed(&[(-5.0, 10.0), (0.0, 15.0)]).unwrap();
+    let mut config = AnnealConfig {
+        budget: 1_000,
+        improvements: none,
+        ..AnnealConfig::default()
+    };
+    // Without the stop rule the whole budget is spent.
+    config.stop.enabled = false;
+    let r = minimize(&branin, &space, &config, 2).unwrap();
     assert_eq!(r.config.improvements, none);
     assert_eq!(r.counts.evaluations, 1_000);
     assert_eq!(r.history.len(), 1_000);
+    assert_eq!(
+        (r.anneal_stop, r.stop),
+        (StopReason::Budget, StopReason::Budget)
+    );
     assert!(r.best.unwrap().f < 10.0);
 }
 

@@ -80,14 +80,16 @@ fn identical_results_for_1_2_and_4_threads() {
         .map(|&t| {
             let d = out_dir(&format!("threads-{t}"));
             let out = run_ok(&study_args(&d, t, "20", "300"));
-            assert!(String::from_utf8_lossy(&out.stdout).contains("best f = "));
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert!(stdout.contains("best f = "));
+            assert!(stdout.contains("stopped: "), "{stdout}");
             assert_eq!(run_json(&d)["workers"], t);
             d
         })
         .collect();
     let result = read(&dirs[0].join("result.json"));
     let history = read(&dirs[0].join("convergence.csv"));
-    assert!(history.lines().count() > 300);
+    assert!(history.lines().count() > 100);
     assert!(history.starts_with(
         "lookup,evaluations,phase,chain,temperature,candidate_f,current_f,best_f,cached\n"
     ));
@@ -96,7 +98,24 @@ fn identical_results_for_1_2_and_4_threads() {
         assert_eq!(read(&d.join("convergence.csv")), history, "{}", d.display());
     }
     let json: serde_json::Value = serde_json::from_str(&result).unwrap();
-    assert_eq!(json["counts"]["evaluations"], 300);
+    // The stop rule may end the study before the budget, the same way for
+    // any thread count; the budget is a hard cap.
+    let evaluations = json["counts"]["evaluations"].as_u64().unwrap();
+    assert!(evaluations <= 300, "{evaluations}");
+    assert_eq!(
+        json["stop"]["run"],
+        if evaluations == 300 {
+            "budget"
+        } else {
+            "converged"
+        }
+    );
+    assert!(
+        json["stop"]["why"]
+            .as_str()
+            .unwrap()
+            .contains("evaluations")
+    );
     assert_eq!(json["settings"]["search"]["seed"], 5);
     for flag in [
         "adaptive",
@@ -164,6 +183,11 @@ fn reference() -> &'static (String, String) {
 
 fn check_resume(name: &str, signal: i32) {
     let (expected, history) = reference();
+    let json: serde_json::Value = serde_json::from_str(expected).unwrap();
+    // Evaluations of the uninterrupted study (the stop rule may end it
+    // before its budget of 150).
+    let total = json["counts"]["evaluations"].as_u64().unwrap() as usize;
+    assert!(total > 60, "{total}");
     let dir = out_dir(name);
     let args = study_args(&dir, 2, LONG, "150");
     let journal = dir.join("journal.jsonl");
@@ -174,7 +198,7 @@ fn check_resume(name: &str, signal: i32) {
     );
     let kept = point_lines(&journal);
     assert!(
-        (30..150).contains(&kept),
+        (30..total).contains(&kept),
         "{kept} evaluations in the journal"
     );
 
@@ -184,15 +208,15 @@ fn check_resume(name: &str, signal: i32) {
     let run = run_json(&dir);
     // Everything the interrupted run journaled was reused, nothing twice.
     assert_eq!(run["from_journal"], kept);
-    assert_eq!(run["computed"].as_u64().unwrap() as usize + kept, 150);
-    assert_eq!(point_lines(&journal), 150);
+    assert_eq!(run["computed"].as_u64().unwrap() as usize + kept, total);
+    assert_eq!(point_lines(&journal), total);
 
     // A rerun of the finished study evaluates nothing.
     run_ok(&args);
     assert_eq!(&read(&dir.join("result.json")), expected);
     assert_eq!(run_json(&dir)["computed"], 0);
-    assert_eq!(run_json(&dir)["from_journal"], 150);
-    assert_eq!(point_lines(&journal), 150);
+    assert_eq!(run_json(&dir)["from_journal"], total);
+    assert_eq!(point_lines(&journal), total);
     if signal == libc::SIGKILL {
         assert_eq!(out.status.code(), None, "killed by the signal");
     }

@@ -22,7 +22,12 @@
 //!   stage that accepts (nearly) everything, `rho >= 0.95`, cannot tell how
 //!   much too hot it is, so it cools at the fastest rate (`m = 50`). (A
 //!   stage with no acceptance counts as half an acceptance, so `m` stays
-//!   finite and positive: the temperature never rises.)
+//!   finite and positive: the temperature never rises.) A saturated stage
+//!   also tells the objective's scale: the temperature drops at once to
+//!   `d / ln(1 / rho*)`, `d` the median rise of the stage's uphill
+//!   proposals, at which such a rise is accepted with the target rate
+//!   (if that is lower). So a `T0` far above the scale costs one stage,
+//!   not tens.
 
 /// Slowest adaptive cooling: `alpha^0.05` per stage.
 pub const MIN_COOLING_EXPONENT: f64 = 0.05;
@@ -47,7 +52,8 @@ pub fn cooling_exponent(accepted: usize, proposed: usize, target: f64) -> f64 {
     (rate / target).clamp(MIN_COOLING_EXPONENT, MAX_COOLING_EXPONENT)
 }
 
-/// The temperature of the next stage.
+/// The temperature of the next stage; `uphill` holds the rises `f' - f > 0`
+/// of the stage's proposals (used when the stage is saturated).
 pub fn next_temperature(
     temperature: f64,
     cooling_factor: f64,
@@ -55,11 +61,23 @@ pub fn next_temperature(
     proposed: usize,
     target: f64,
     adaptive: bool,
+    uphill: &mut [f64],
 ) -> f64 {
-    if adaptive {
-        temperature * cooling_factor.powf(cooling_exponent(accepted, proposed, target))
+    if !adaptive {
+        return temperature * cooling_factor;
+    }
+    let cooled = temperature * cooling_factor.powf(cooling_exponent(accepted, proposed, target));
+    let rate = (accepted as f64).max(0.5) / proposed.max(1) as f64;
+    if rate < SATURATED_ACCEPTANCE || uphill.is_empty() {
+        return cooled;
+    }
+    uphill.sort_by(f64::total_cmp);
+    let median = uphill[uphill.len() / 2];
+    let scaled = median / (1.0 / target).ln();
+    if scaled > 0.0 && scaled.is_finite() {
+        cooled.min(scaled)
     } else {
-        temperature * cooling_factor
+        cooled
     }
 }
 
@@ -70,22 +88,45 @@ mod tests {
     #[test]
     fn at_the_target_it_is_plain_geometric_cooling() {
         assert_eq!(cooling_exponent(30, 100, 0.3), 1.0);
-        assert_eq!(next_temperature(100.0, 0.98, 30, 100, 0.3, true), 98.0);
-        assert_eq!(next_temperature(100.0, 0.98, 100, 100, 0.3, false), 98.0);
+        assert_eq!(
+            next_temperature(100.0, 0.98, 30, 100, 0.3, true, &mut []),
+            98.0
+        );
+        assert_eq!(
+            next_temperature(100.0, 0.98, 100, 100, 0.3, false, &mut [1e-3]),
+            98.0
+        );
     }
 
     #[test]
     fn feedback_has_the_right_sign_and_limits() {
-        let hot = next_temperature(100.0, 0.98, 100, 100, 0.01, true);
+        let hot = next_temperature(100.0, 0.98, 100, 100, 0.01, true, &mut []);
         assert!((hot - 100.0 * 0.98f64.powi(50)).abs() < 1e-9, "{hot}");
-        let saturated = next_temperature(100.0, 0.98, 96, 100, 0.5, true);
+        let saturated = next_temperature(100.0, 0.98, 96, 100, 0.5, true, &mut []);
         assert_eq!(saturated, hot);
-        let busy = next_temperature(100.0, 0.98, 90, 100, 0.5, true);
+        // Not saturated: the rises do not matter.
+        let busy = next_temperature(100.0, 0.98, 90, 100, 0.5, true, &mut [1e-3]);
         assert!((busy - 100.0 * 0.98f64.powf(1.8)).abs() < 1e-9, "{busy}");
-        let twice = next_temperature(100.0, 0.98, 60, 100, 0.3, true);
+        let twice = next_temperature(100.0, 0.98, 60, 100, 0.3, true, &mut []);
         assert!((twice - 100.0 * 0.98f64.powi(2)).abs() < 1e-9, "{twice}");
-        let cold = next_temperature(100.0, 0.98, 0, 100, 0.3, true);
+        let cold = next_temperature(100.0, 0.98, 0, 100, 0.3, true, &mut []);
         assert!(cold < 100.0 && cold > 99.8, "{cold}");
+    }
+
+    #[test]
+    fn a_saturated_stage_drops_to_the_scale_of_its_rises() {
+        // Median rise 0.2: at T = 0.2 / ln 2 such a rise is accepted half the time.
+        let mut rises = [0.5, 0.1, 0.2];
+        let t = next_temperature(1000.0, 0.98, 100, 100, 0.5, true, &mut rises);
+        assert!((t - 0.2 / 2f64.ln()).abs() < 1e-12, "{t}");
+        // Never up: a scale above the cooled temperature changes nothing.
+        let t = next_temperature(0.01, 0.98, 100, 100, 0.5, true, &mut [5.0]);
+        assert_eq!(t, 0.01 * 0.98f64.powi(50));
+        // Plain cooling ignores it.
+        assert_eq!(
+            next_temperature(1000.0, 0.98, 100, 100, 0.5, false, &mut [0.2]),
+            980.0
+        );
     }
 
     #[test]

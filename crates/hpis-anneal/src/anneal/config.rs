@@ -84,6 +84,16 @@ pub struct PolishConfig {
     /// The search of one point stops when its step falls below this
     /// fraction of each range.
     pub min_step: f64,
+    /// Compass searches run right after the start points, from the best
+    /// this many of them (0: none). Optima on the box's faces are reached
+    /// by steps clamped onto them, so the answer comes early, not only in
+    /// the final share of the budget.
+    pub early_points: usize,
+    /// First step of those early searches (fraction of each range).
+    pub early_step: f64,
+    /// They stop below this step; the final local search refines on from
+    /// there.
+    pub early_min_step: f64,
 }
 
 impl Default for PolishConfig {
@@ -93,7 +103,44 @@ impl Default for PolishConfig {
             points: 3,
             initial_step: 0.05,
             min_step: 1e-6,
+            early_points: 1,
+            early_step: 0.25,
+            early_min_step: 1e-3,
         }
+    }
+}
+
+/// When a run ends before its budget (see [`crate::anneal`], *Stopping*).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StopRule {
+    /// Off: annealing spends its whole share of the budget.
+    pub enabled: bool,
+    /// Annealing stops once the best value has gone without a gain for
+    /// `max(patience * budget, g)` evaluations, `g` the evaluation that
+    /// brought the last gain: the run has had as many evaluations again
+    /// as it needed for its best, and at least this share of the budget.
+    pub patience: f64,
+    /// A gain lowers the best value by more than
+    /// `tolerance * max(1, |best|)`.
+    pub tolerance: f64,
+}
+
+impl Default for StopRule {
+    fn default() -> StopRule {
+        StopRule {
+            enabled: true,
+            patience: 0.4,
+            tolerance: 1e-6,
+        }
+    }
+}
+
+impl StopRule {
+    /// Whether annealing stops after `done` evaluations, the last gain at
+    /// `last_gain`, in a run of `budget`.
+    pub fn stalled(&self, budget: usize, done: usize, last_gain: usize) -> bool {
+        let wait = ((self.patience * budget as f64).ceil() as usize).max(last_gain);
+        self.enabled && done - last_gain >= wait
     }
 }
 
@@ -144,6 +191,7 @@ pub struct AnnealConfig {
     pub starts: StartGrid,
     pub polish: PolishConfig,
     pub elite: EliteConfig,
+    pub stop: StopRule,
     pub improvements: Improvements,
 }
 
@@ -163,6 +211,7 @@ impl Default for AnnealConfig {
             starts: StartGrid::default(),
             polish: PolishConfig::default(),
             elite: EliteConfig::default(),
+            stop: StopRule::default(),
             improvements: Improvements::default(),
         }
     }
@@ -236,6 +285,34 @@ impl AnnealConfig {
             format!(
                 "the local-search minimum step must be in (0, {}], got {}",
                 p.initial_step, p.min_step
+            )
+        })?;
+        check(p.early_step > 0.0 && p.early_step <= 1.0, || {
+            format!(
+                "the early local-search step must be in (0, 1], got {}",
+                p.early_step
+            )
+        })?;
+        check(
+            p.early_min_step > 0.0 && p.early_min_step <= p.early_step,
+            || {
+                format!(
+                    "the early local-search minimum step must be in (0, {}], got {}",
+                    p.early_step, p.early_min_step
+                )
+            },
+        )?;
+        let st = &self.stop;
+        check(st.patience > 0.0 && st.patience <= 1.0, || {
+            format!(
+                "the stop rule's patience must be in (0, 1] (a share of the budget), got {}",
+                st.patience
+            )
+        })?;
+        check(st.tolerance >= 0.0 && st.tolerance.is_finite(), || {
+            format!(
+                "the stop rule's tolerance must be >= 0, got {}",
+                st.tolerance
             )
         })?;
         check(self.elite.size >= 1, || {

@@ -76,6 +76,9 @@ struct Search<'a, 's> {
     history: Vec<HistoryRecord>,
     /// Charged lookups booked so far.
     charged: usize,
+    /// `charged` when the best value last fell by more than the stop
+    /// rule's tolerance.
+    last_gain: usize,
     progress: Option<&'a dyn Fn(&Progress)>,
 }
 
@@ -109,6 +112,11 @@ impl Search<'_, '_> {
             self.charged += 1;
         }
         if e.f < self.best_f() {
+            let old = self.best_f();
+            let margin = self.config.stop.tolerance * e.f.abs().max(1.0);
+            if !old.is_finite() || old - e.f > margin {
+                self.last_gain = self.charged;
+            }
             self.best = Some(BestPoint {
                 x: x.to_vec(),
                 f: e.f,
@@ -164,6 +172,7 @@ pub fn anneal(
         best: None,
         history: Vec::new(),
         charged: 0,
+        last_gain: 0,
         progress: control.progress,
     };
     let stop = control.stop;
@@ -193,9 +202,16 @@ pub fn anneal(
     }
     search.report(Phase::Start);
 
+    let early = if config.improvements.local_search && config.polish.early_points > 0 {
+        early_polish(&mut search, &chains, stop, anneal_limit)?
+    } else {
+        Vec::new()
+    };
+
     // Annealing rounds; a stage is `chain_length` rounds.
     let (mut stages, mut rounds_in_stage) = (0usize, 0usize);
     let (mut stage_proposed, mut stage_accepted) = (0usize, 0usize);
+    let mut uphill: Vec<f64> = Vec::new();
     let anneal_stop = loop {
         if stop.load(Ordering::SeqCst) {
             return Err(interrupted(&search));
@@ -207,6 +223,10 @@ pub fn anneal(
         if active.is_empty() || search.ledger.counts.evaluations >= anneal_limit {
             break StopReason::Budget;
         }
+        let done = search.ledger.counts.evaluations;
+        if config.stop.stalled(config.budget, done, search.last_gain) {
+            break StopReason::Stalled;
+        }
         let points: Vec<Vec<f64>> = active
             .iter()
             .map(|&c| chains[c].propose(space, config.step_size, config.neighbourhood))
@@ -215,6 +235,10 @@ pub fn anneal(
         let cut = answers.len() < active.len();
         for (k, looked) in answers.iter().enumerate() {
             let chain = &mut chains[active[k]];
+            let rise = looked.evaluation.f - chain.f;
+            if rise > 0.0 && rise.is_finite() {
+                uphill.push(rise);
+            }
             let accepted = chain.decide(points[k].clone(), looked.evaluation.f, temperature);
             stage_proposed += 1;
             stage_accepted += usize::from(accepted);
@@ -234,7 +258,8 @@ pub fn anneal(
         }
         rounds_in_stage += 1;
         if rounds_in_stage == config.chain_length {
-            let progress = search.ledger.counts.evaluations as f64 / anneal_limit.max(1) as f64;
+            let done = search.ledger.counts.evaluations;
+            let progress = done as f64 / anneal_limit.max(1) as f64;
             let target =
                 target_acceptance(progress, config.initial_acceptance, config.final_acceptance);
             temperature = next_temperature(
@@ -244,16 +269,24 @@ pub fn anneal(
                 stage_proposed,
                 target,
                 config.improvements.adaptive,
+                &mut uphill,
             );
             stages += 1;
             (rounds_in_stage, stage_proposed, stage_accepted) = (0, 0, 0);
+            uphill.clear();
         }
     };
 
+    let (anneal_end, last_gain) = (search.ledger.counts.evaluations, search.last_gain);
     let (polish, polish_stop) = if config.improvements.local_search {
-        polish(&mut search, stop)?
+        polish(&mut search, &early, stop)?
     } else {
         (Vec::new(), StopReason::Skipped)
+    };
+    let run_stop = if search.ledger.counts.evaluations >= config.budget {
+        StopReason::Budget
+    } else {
+        StopReason::Converged
     };
 
     Ok(AnnealResult {
@@ -265,6 +298,10 @@ pub fn anneal(
         stages,
         chains: chains.iter().map(Chain::summary).collect(),
         polish: polish.iter().map(Compass::summary).collect(),
+        early_polish: early.iter().map(Compass::summary).collect(),
+        stop: run_stop,
+        last_gain,
+        anneal_end,
         elite: search
             .elite
             .as_ref()
@@ -276,14 +313,45 @@ pub fn anneal(
     })
 }
 
-/// The local-search phase: compass searches from the best elite points
-/// (or from the best point without memory), polled together each round.
+/// Improvement 3 early: compass searches from the best
+/// `polish.early_points` start points (lowest f, then lowest index),
+/// within the annealing's share of the budget.
+fn early_polish(
+    search: &mut Search<'_, '_>,
+    chains: &[Chain],
+    stop: &AtomicBool,
+    limit: usize,
+) -> Result<Vec<Compass>, AnnealError> {
+    let p = &search.config.polish;
+    let mut order: Vec<&Chain> = chains.iter().filter(|c| c.f.is_finite()).collect();
+    order.sort_by(|a, b| a.f.total_cmp(&b.f).then(a.index.cmp(&b.index)));
+    let mut searches: Vec<Compass> = order
+        .iter()
+        .take(p.early_points)
+        .map(|c| Compass::new(c.start_point().to_vec(), c.f, p.early_step))
+        .collect();
+    let min_step = p.early_min_step;
+    run_compass(
+        search,
+        &mut searches,
+        stop,
+        limit,
+        min_step,
+        Phase::EarlyPolish,
+    )?;
+    Ok(searches)
+}
+
+/// The final local-search phase: compass searches from the best elite
+/// points (or from the best point without memory), polled together each
+/// round. A point an early search left converged starts at twice its
+/// final step, as that search had already tried every larger one.
 fn polish(
     search: &mut Search<'_, '_>,
+    early: &[Compass],
     stop: &AtomicBool,
 ) -> Result<(Vec<Compass>, StopReason), AnnealError> {
     let config = search.config;
-    let space = search.space;
     let seeds: Vec<(Vec<f64>, f64)> = match &search.elite {
         Some(elite) => elite
             .points()
@@ -295,8 +363,39 @@ fn polish(
     };
     let mut searches: Vec<Compass> = seeds
         .into_iter()
-        .map(|(x, f)| Compass::new(x, f, config.polish.initial_step))
+        .map(|(x, f)| {
+            let step = early
+                .iter()
+                .find(|e| e.converged && e.x == x)
+                .map_or(config.polish.initial_step, |e| {
+                    (2.0 * e.step).min(config.polish.initial_step)
+                });
+            Compass::new(x, f, step)
+        })
         .collect();
+    let min_step = config.polish.min_step;
+    let reason = run_compass(
+        search,
+        &mut searches,
+        stop,
+        config.budget,
+        min_step,
+        Phase::Polish,
+    )?;
+    Ok((searches, reason))
+}
+
+/// Poll every unconverged search in one batch per round until all have
+/// converged (step below `min_step`) or `limit` evaluations are charged.
+fn run_compass(
+    search: &mut Search<'_, '_>,
+    searches: &mut [Compass],
+    stop: &AtomicBool,
+    limit: usize,
+    min_step: f64,
+    phase: Phase,
+) -> Result<StopReason, AnnealError> {
+    let space = search.space;
     let reason = loop {
         if stop.load(Ordering::SeqCst) {
             return Err(AnnealError::Interrupted {
@@ -318,11 +417,11 @@ fn polish(
         if polls.is_empty() {
             break StopReason::Converged;
         }
-        if search.ledger.counts.evaluations >= config.budget {
+        if search.ledger.counts.evaluations >= limit {
             break StopReason::Budget;
         }
         let points: Vec<Vec<f64>> = polls.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
-        let answers = search.lookup(&points, config.budget)?;
+        let answers = search.lookup(&points, limit)?;
         let cut = answers.len() < points.len();
         let mut offset = 0;
         for (i, stencil) in &polls {
@@ -331,28 +430,45 @@ fn polish(
             let values: Vec<f64> = mine.iter().map(|l| l.evaluation.f).collect();
             let s = &mut searches[*i];
             if got > 0 {
-                s.update(
-                    stencil,
-                    &values,
-                    got == stencil.len(),
-                    config.polish.min_step,
-                );
+                s.update(stencil, &values, got == stencil.len(), min_step);
             }
             let current = s.f;
             for (k, looked) in mine.iter().enumerate() {
-                search.note(Phase::Polish, *i, None, &stencil[k], looked, current);
+                search.note(phase, *i, None, &stencil[k], looked, current);
             }
             offset += stencil.len();
             if got < stencil.len() {
                 break;
             }
         }
-        search.report(Phase::Polish);
+        merge(space, searches);
+        search.report(phase);
         if cut {
             break StopReason::Budget;
         }
     };
-    Ok((searches, reason))
+    Ok(reason)
+}
+
+/// Searches heading into the same basin: one whose point lies within its
+/// own step of a point at least as good (ties: the lower index) of another
+/// search stops there, as its next polls would only repeat that search's.
+fn merge(space: &SearchBox, searches: &mut [Compass]) {
+    for j in 0..searches.len() {
+        if searches[j].converged {
+            continue;
+        }
+        let into = (0..searches.len()).find(|&i| {
+            let (a, b) = (&searches[i], &searches[j]);
+            i != j
+                && (a.f < b.f || (a.f == b.f && i < j))
+                && space.scaled_distance(&a.x, &b.x) <= b.step
+        });
+        if let Some(i) = into {
+            searches[j].converged = true;
+            searches[j].merged_into = Some(i);
+        }
+    }
 }
 
 /// Minimise a plain function over `space` with `threads` workers (one if

@@ -72,6 +72,7 @@ pub mod starts;
 
 pub use config::{
     AnnealConfig, ConfigError, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid,
+    StopRule,
 };
 pub use engine::{AnnealError, Progress, RunControl, anneal, minimize};
 pub use evaluation::{Evaluation, Key, key_of};

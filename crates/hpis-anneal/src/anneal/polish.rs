@@ -20,11 +20,13 @@ pub(crate) struct Compass {
     start_f: f64,
     pub(crate) x: Vec<f64>,
     pub(crate) f: f64,
-    step: f64,
+    pub(crate) step: f64,
     /// The last two successful displacements (older first).
     moves: [Option<Vec<f64>>; 2],
     polls: usize,
     pub(crate) converged: bool,
+    /// The search it stopped at (see `engine::merge`).
+    pub(crate) merged_into: Option<usize>,
 }
 
 impl Compass {
@@ -38,6 +40,7 @@ impl Compass {
             moves: [None, None],
             polls: 0,
             converged: false,
+            merged_into: None,
         }
     }
 
@@ -104,6 +107,7 @@ impl Compass {
             final_step: self.step,
             polls: self.polls,
             converged: self.converged,
+            merged_into: self.merged_into,
         }
     }
 }

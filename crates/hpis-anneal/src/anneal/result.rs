@@ -11,6 +11,8 @@ use super::evaluation::finite_or_null;
 pub enum Phase {
     /// Evaluating a chain's start point.
     Start,
+    /// The compass searches from the best start points.
+    EarlyPolish,
     Anneal,
     Polish,
 }
@@ -19,6 +21,7 @@ impl Phase {
     pub fn name(self) -> &'static str {
         match self {
             Phase::Start => "start",
+            Phase::EarlyPolish => "early_polish",
             Phase::Anneal => "anneal",
             Phase::Polish => "polish",
         }
@@ -85,8 +88,11 @@ pub struct PolishSummary {
     pub final_step: f64,
     /// Polls (one per stencil evaluated).
     pub polls: usize,
-    /// The step fell below the minimum (rather than the budget running out).
+    /// The step fell below the minimum, or the search joined another
+    /// (rather than the budget running out).
     pub converged: bool,
+    /// The search (index) whose point it reached, if it stopped there.
+    pub merged_into: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -105,6 +111,9 @@ pub enum StopReason {
     MinTemperature,
     /// Every polished point reached the minimum step.
     Converged,
+    /// The stop rule: no gain for its patience (see
+    /// [`crate::anneal::StopRule`]).
+    Stalled,
     /// Switched off.
     Skipped,
 }
@@ -147,6 +156,17 @@ pub struct AnnealResult {
     pub stages: usize,
     pub chains: Vec<ChainSummary>,
     pub polish: Vec<PolishSummary>,
+    /// The early compass searches from the best start points.
+    pub early_polish: Vec<PolishSummary>,
+    /// Why the whole run ended: `Budget` (the hard cap) or `Converged`
+    /// (the final local search converged before it; with the stop rule on,
+    /// after annealing stalled or ran out of its share).
+    pub stop: StopReason,
+    /// The evaluation that brought the last gain before annealing ended
+    /// (see the stop rule).
+    pub last_gain: usize,
+    /// Evaluations charged when annealing ended.
+    pub anneal_end: usize,
     /// The elite archive at the end, best first (empty without memory).
     pub elite: Vec<ElitePoint>,
     pub config: AnnealConfig,

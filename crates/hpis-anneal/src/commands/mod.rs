@@ -9,6 +9,6 @@ mod store;
 
 pub use error::StudyError;
 pub use optimize::{Hooks, OptimizeRequest, StudyOutcome, optimize};
-pub use output::{RunReport, convergence_csv, format_f64, result_json};
+pub use output::{RunReport, convergence_csv, format_f64, result_json, stop_explanation};
 pub use simulate::{SimulateRequest, simulate};
 pub use store::FailureHook;

@@ -125,21 +125,20 @@ pub fn result_json(plan: &ObjectivePlan, baseline: Option<&[f64]>, r: &AnnealRes
             })
         })
         .collect();
-    let polish: Vec<Value> = r
-        .polish
-        .iter()
-        .map(|p| {
-            json!({
-                "start": named(&p.start_x),
-                "start_f": number(p.start_f),
-                "final": named(&p.final_x),
-                "final_f": number(p.final_f),
-                "final_step": p.final_step,
-                "polls": p.polls,
-                "converged": p.converged,
-            })
+    let compass = |p: &crate::anneal::PolishSummary| {
+        json!({
+            "start": named(&p.start_x),
+            "start_f": number(p.start_f),
+            "final": named(&p.final_x),
+            "final_f": number(p.final_f),
+            "final_step": p.final_step,
+            "polls": p.polls,
+            "converged": p.converged,
+            "merged_into": p.merged_into,
         })
-        .collect();
+    };
+    let early_polish: Vec<Value> = r.early_polish.iter().map(compass).collect();
+    let polish: Vec<Value> = r.polish.iter().map(compass).collect();
     let elite: Vec<Value> = r
         .elite
         .iter()
@@ -157,7 +156,14 @@ pub fn result_json(plan: &ObjectivePlan, baseline: Option<&[f64]>, r: &AnnealRes
         "baseline": baseline,
         "improvements": r.config.improvements,
         "counts": r.counts,
-        "stop": { "anneal": r.anneal_stop, "polish": r.polish_stop },
+        "stop": {
+            "run": r.stop,
+            "anneal": r.anneal_stop,
+            "polish": r.polish_stop,
+            "last_gain": r.last_gain,
+            "anneal_end": r.anneal_end,
+            "why": stop_explanation(r),
+        },
         "final_temperature": r.final_temperature,
         "stages": r.stages,
         "settings": {
@@ -166,9 +172,34 @@ pub fn result_json(plan: &ObjectivePlan, baseline: Option<&[f64]>, r: &AnnealRes
             "search": r.config,
         },
         "chains": chains,
+        "early_polish": early_polish,
         "polish": polish,
         "elite": elite,
     })
+}
+
+/// Why the run ended, in one sentence (result.json and the command line).
+pub fn stop_explanation(r: &AnnealResult) -> String {
+    use crate::anneal::StopReason;
+    let n = r.counts.evaluations;
+    let budget = r.config.budget;
+    let anneal = match r.anneal_stop {
+        StopReason::Stalled => format!(
+            "annealing stopped at evaluation {}, {} evaluations after its last gain",
+            r.anneal_end,
+            r.anneal_end - r.last_gain
+        ),
+        StopReason::MinTemperature => "annealing reached the minimum temperature".into(),
+        StopReason::Budget => "annealing used its share of the budget".into(),
+        _ => "no annealing".into(),
+    };
+    match r.stop {
+        StopReason::Budget => format!("the budget of {budget} evaluations is spent ({anneal})"),
+        _ => format!(
+            "converged after {n} of {budget} evaluations: {anneal}, then the local search \
+             reached its minimum step"
+        ),
+    }
 }
 
 /// The `convergence.csv` text.

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hpis_anneal::anneal::{
-    AnnealConfig, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid,
+    AnnealConfig, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid, StopRule,
 };
 use hpis_anneal::commands::{OptimizeRequest, SimulateRequest, StudyError};
 use hpis_anneal::objective::{ObjectiveRequest, SimTimes};
@@ -138,6 +138,26 @@ pub struct OptimizeArgs {
     /// Local search stops below this step (fraction of each range).
     #[arg(long, default_value_t = PolishConfig::default().min_step)]
     pub polish_min_step: f64,
+    /// Early local search: compass searches from this many of the best start points,
+    /// right after the start points (0: none).
+    #[arg(long, default_value_t = PolishConfig::default().early_points)]
+    pub early_points: usize,
+    /// First step of the early local search (fraction of each range).
+    #[arg(long, default_value_t = PolishConfig::default().early_step)]
+    pub early_step: f64,
+    /// The early local search stops below this step (fraction of each range).
+    #[arg(long, default_value_t = PolishConfig::default().early_min_step)]
+    pub early_min_step: f64,
+    /// Stop rule: annealing stops after max(PATIENCE * budget, G) evaluations without a gain,
+    /// G the evaluation of the last gain; the final local search then runs to convergence.
+    #[arg(long, default_value_t = StopRule::default().patience)]
+    pub patience: f64,
+    /// A gain lowers the best f by more than this * max(1, |best f|).
+    #[arg(long, default_value_t = StopRule::default().tolerance)]
+    pub gain_tolerance: f64,
+    /// Spend the whole budget (no stop rule); --budget is a hard cap either way.
+    #[arg(long)]
+    pub no_auto_stop: bool,
     /// Size of the elite archive.
     #[arg(long, default_value_t = EliteConfig::default().size)]
     pub elite: usize,
@@ -235,6 +255,14 @@ impl OptimizeArgs {
                 points: self.polish_points,
                 initial_step: self.polish_step,
                 min_step: self.polish_min_step,
+                early_points: self.early_points,
+                early_step: self.early_step,
+                early_min_step: self.early_min_step,
+            },
+            stop: StopRule {
+                enabled: !self.no_auto_stop,
+                patience: self.patience,
+                tolerance: self.gain_tolerance,
             },
             elite: EliteConfig {
                 size: self.elite,

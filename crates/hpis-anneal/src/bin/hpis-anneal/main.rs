@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::Parser;
 
 use cli::{Cli, Command, OptimizeArgs, SimulateArgs};
-use hpis_anneal::commands::{Hooks, StudyError, format_f64, optimize, simulate};
+use hpis_anneal::commands::{Hooks, StudyError, format_f64, optimize, simulate, stop_explanation};
 use progress::Display;
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -91,6 +91,7 @@ fn run_optimize(args: &OptimizeArgs) -> ExitCode {
         outcome.report.computed,
         outcome.report.from_journal
     );
+    println!("stopped: {}", stop_explanation(r));
     println!("wrote {}", outcome.result_path.display());
     if r.best.is_some() {
         ExitCode::SUCCESS
