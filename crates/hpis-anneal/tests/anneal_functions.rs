@@ -383,3 +383,132 @@ fn invalid_settings_are_refused_with_a_reason() {
         assert!(e.to_string().contains(needle), "{e}");
     }
 }
+
+/// A sphere whose centre lies outside the box: the minimum, 5, is on the
+/// faces x0 = 5 and x1 = -5 (as every optimum of the HPIS study is on its
+/// box's faces).
+fn off_centre(x: &[f64]) -> f64 {
+    (x[0] - 7.0).powi(2) + (x[1] + 6.0).powi(2) + (x[2] - 1.2).powi(2) + (x[3] + 0.7).powi(2)
+}
+
+/// Evaluations after which the best value was within `tol` of `target`.
+fn evaluations_to(r: &AnnealResult, target: f64, tol: f64) -> Option<usize> {
+    r.history
+        .iter()
+        .find(|h| h.best_f <= target + tol)
+        .map(|h| h.evaluations)
+}
+
+#[test]
+fn the_early_local_search_lands_on_the_faces_within_the_first_evaluations() {
+    let with = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    let early = &with.early_polish;
+    assert_eq!(early.len(), 1);
+    let best_start = with
+        .chains
+        .iter()
+        .map(|c| c.start_f)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(early[0].start_f, best_start, "from the best start point");
+    assert_eq!(&early[0].final_x[..2], [5.0, -5.0], "exactly on both faces");
+    // 81 start points, then the compass search: within 1e-3 of the
+    // minimum in under 81 + 70 evaluations.
+    let hit = evaluations_to(&with, 5.0, 1e-3).unwrap();
+    assert!(hit <= 150, "{hit}");
+    // Annealing alone (no local search) is far from it then.
+    let without = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        off(|i| i.local_search = false),
+    );
+    assert!(without.early_polish.is_empty());
+    assert!(evaluations_to(&without, 5.0, 1e-3).is_none_or(|n| n > 2 * hit));
+}
+
+#[test]
+fn the_stop_rule_ends_a_converged_run_early_without_losing_anything() {
+    let space = SearchBox::unnamed(&[(-5.0, 5.0); 4]).unwrap();
+    let mut config = AnnealConfig {
+        budget: 5_000,
+        ..AnnealConfig::default()
+    };
+    let stopped = minimize(&off_centre, &space, &config, 2).unwrap();
+    config.stop.enabled = false;
+    let full = minimize(&off_centre, &space, &config, 2).unwrap();
+    assert_eq!(stopped.anneal_stop, StopReason::Stalled);
+    assert_eq!(stopped.stop, StopReason::Converged);
+    assert_eq!(full.anneal_stop, StopReason::Budget);
+    // The rule: no gain for max(0.4 * budget, last gain) evaluations.
+    let waited = stopped.anneal_end - stopped.last_gain;
+    assert!(waited >= 2_000 && waited >= stopped.last_gain, "{waited}");
+    assert!(waited < 2_000 + 81, "one round more at most: {waited}");
+    assert!(
+        stopped.counts.evaluations < 3_000,
+        "{}",
+        stopped.counts.evaluations
+    );
+    let (fs, ff) = (
+        stopped.best.as_ref().unwrap().f,
+        full.best.as_ref().unwrap().f,
+    );
+    assert!(
+        fs - 5.0 < 1e-9 && fs <= ff + 1e-9,
+        "stopped {fs}, full budget {ff}"
+    );
+    // Up to where it stopped annealing, the run is the full-budget run.
+    let before_polish: Vec<_> = stopped
+        .history
+        .iter()
+        .take_while(|h| h.phase != Phase::Polish)
+        .collect();
+    assert_eq!(
+        before_polish.last().unwrap().evaluations,
+        stopped.anneal_end
+    );
+    let full_prefix: Vec<_> = full.history.iter().take(before_polish.len()).collect();
+    assert_eq!(before_polish, full_prefix);
+}
+
+#[test]
+fn the_budget_stays_a_hard_cap_with_the_stop_rule() {
+    for budget in [50, 100, 200] {
+        let r = solve(
+            &off_centre,
+            &[(-5.0, 5.0); 4],
+            budget,
+            1,
+            Improvements::default(),
+        );
+        assert_eq!(r.counts.evaluations, budget);
+        assert_eq!(r.stop, StopReason::Budget);
+        assert!(r.best.unwrap().f.is_finite());
+    }
+}
+
+#[test]
+fn compass_searches_that_meet_stop_and_say_where() {
+    // On the off-centre sphere every elite point leads to the one minimum:
+    // the later final searches join the first instead of repeating it.
+    let r = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    assert!(r.polish.len() > 1);
+    assert!(
+        r.polish[1..].iter().all(|p| p.merged_into == Some(0)),
+        "{:?}",
+        r.polish
+    );
+    assert!(r.polish[0].merged_into.is_none() && r.polish[0].converged);
+}

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use hpis_anneal::anneal::{AnnealConfig, PolishConfig, Progress};
+use hpis_anneal::anneal::{AnnealConfig, PolishConfig, Progress, StopRule};
 use hpis_anneal::commands::{Hooks, OptimizeRequest, StudyError, StudyOutcome, optimize};
 use hpis_anneal::journal::JournalError;
 use hpis_anneal::objective::{ObjectiveRequest, SimTimes};
@@ -95,6 +95,10 @@ pub struct Settings {
     pub chain_length: usize,
     /// Share of the budget kept for the local search.
     pub polish_fraction: f64,
+    /// The stop rule's patience (a share of the budget): annealing stops
+    /// after `max(patience * budget, g)` evaluations without a gain, `g`
+    /// the evaluation of the last one (`hpis-anneal optimize --patience`).
+    pub patience: f64,
     /// Extra `NAME=VALUE` FMU settings on top of the preset's (`--set`).
     pub extra_sets: Vec<String>,
 }
@@ -118,6 +122,7 @@ impl Default for Settings {
             penalty: "step:200".into(),
             chain_length: 1,
             polish_fraction: 0.3,
+            patience: 0.15,
             extra_sets: Vec::new(),
         }
     }
@@ -234,6 +239,10 @@ impl Case {
             polish: PolishConfig {
                 budget_fraction: s.polish_fraction,
                 ..PolishConfig::default()
+            },
+            stop: StopRule {
+                patience: s.patience,
+                ..StopRule::default()
             },
             ..AnnealConfig::default()
         };

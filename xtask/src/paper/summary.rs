@@ -192,6 +192,7 @@ pub fn markdown(r: &PresetResults, t: &Tables, cx: &Context) -> String {
             ("search_seed", st.search_seed.to_string()),
             ("chain_length", st.chain_length.to_string()),
             ("polish_pct", format!("{:.0}", 100.0 * st.polish_fraction)),
+            ("patience", st.patience.to_string()),
             ("threads", st.threads.to_string()),
             ("evaluations", evaluations.to_string()),
             ("computed", cx.computed.to_string()),

@@ -203,7 +203,9 @@ pub fn anneal(
     search.report(Phase::Start);
 
     let early = if config.improvements.local_search && config.polish.early_points > 0 {
-        early_polish(&mut search, &chains, stop, anneal_limit)?
+        // It may use the whole budget: with a budget too small for
+        // annealing, a local search from the best start is the best use.
+        early_polish(&mut search, &chains, stop, config.budget)?
     } else {
         Vec::new()
     };
@@ -315,7 +317,7 @@ pub fn anneal(
 
 /// Improvement 3 early: compass searches from the best
 /// `polish.early_points` start points (lowest f, then lowest index),
-/// within the annealing's share of the budget.
+/// within `limit` evaluations.
 fn early_polish(
     search: &mut Search<'_, '_>,
     chains: &[Chain],

@@ -20,21 +20,41 @@
 //! 3. **Acceptance**: Metropolis, `exp(-(f' - f) / T)`; a failed
 //!    evaluation has `f = +inf` and is never accepted by a chain at a
 //!    finite point (but a chain stuck on a failure moves on).
-//! 4. **Temperature stages**: the chains share one temperature; after
+//! 4. **Early local search** (`polish`): right after the start points,
+//!    a bounded compass search from the best `polish.early_points`
+//!    (default 1) of them, first step 0.25 of each range, down to 1e-3.
+//!    Its steps are clamped into the box, so it lands exactly on a face
+//!    when the optimum is there (every optimum of the HPIS study is), and
+//!    a good answer comes within the first few hundred evaluations, not
+//!    only at the end of the budget.
+//! 5. **Temperature stages**: the chains share one temperature; after
 //!    `chain_length` (default 10) rounds it is updated (`adaptive`): plain
 //!    `T <- 0.98 T`, or adaptively from the stage's acceptance rate, which
-//!    is steered along a target falling from 0.5 to 0.005 over the budget.
-//! 5. **Stopping**: annealing stops when the temperature falls below
-//!    `min_temperature` (default 1e-6) or when the annealing share of the
-//!    budget (default: all but 10 %) is spent.
-//! 6. **Local search** (`polish`): a bounded compass search from the
+//!    is steered along a target falling from 0.5 to 0.005 over the budget;
+//!    a saturated stage drops the temperature to the scale of its uphill
+//!    moves.
+//! 6. **Stopping**: annealing stops when the temperature falls below
+//!    `min_temperature` (default 1e-6), when the annealing share of the
+//!    budget (default: all but 10 %) is spent, or, by the stop rule
+//!    ([`StopRule`], on by default), once the best value has gone
+//!    `max(patience * budget, g)` evaluations without a gain, `g` the
+//!    evaluation that brought the last gain (patience 0.4; a gain lowers
+//!    the best by more than `1e-6 * max(1, |best|)`): the run has had at
+//!    least that share of its budget, and as many evaluations again as it
+//!    needed to find its best, without finding anything better. The final
+//!    local search then runs until it converges, and the run ends
+//!    (`AnnealResult::stop` = `Converged`) or the budget, always a hard
+//!    cap, runs out (`Budget`).
+//! 7. **Local search** (`polish`): a bounded compass search from the
 //!    best `polish.points` (default 3) points of the elite archive, with
 //!    the rest of the budget, until the step falls below `polish.min_step`.
-//! 7. **Memory** (`memory`): a point evaluated before in the study
+//!    A search whose point comes within its own step of a point at least
+//!    as good of another search stops there (`merged_into`).
+//! 8. **Memory** (`memory`): a point evaluated before in the study
 //!    (same bits) costs nothing; an elite archive keeps the best point of
 //!    each basin; an [`EvaluationStore`] supplies values computed by an
 //!    earlier session (resume) without changing any decision.
-//! 8. **Parallel** (`pool`): each round's points are one batch.
+//! 9. **Parallel** (`pool`): each round's points are one batch.
 //!
 //! # Determinism
 //!

@@ -5,7 +5,9 @@
 //! clamps back onto `x` is skipped), plus, after two successful moves
 //! `d1, d2`, the pattern point `x + d1 + d2` (a Hooke-Jeeves-like
 //! extrapolation that follows curved valleys diagonally and accelerates
-//! while it keeps succeeding). It moves to the best polled point that is
+//! while it keeps succeeding), and, after a poll in which two or more
+//! coordinates improved on their own, the point that takes each of them
+//! to its better value at once. It moves to the best polled point that is
 //! strictly better than `x` (the first in stencil order on ties) and keeps
 //! the step; if none is better it halves the step and forgets the moves.
 //! It stops when the step falls below the minimum. All points being
@@ -23,6 +25,9 @@ pub(crate) struct Compass {
     pub(crate) step: f64,
     /// The last two successful displacements (older first).
     moves: [Option<Vec<f64>>; 2],
+    /// After a poll in which two or more coordinates improved on their
+    /// own: the point that takes every such coordinate's better value.
+    combined: Option<Vec<f64>>,
     polls: usize,
     pub(crate) converged: bool,
     /// The search it stopped at (see `engine::merge`).
@@ -38,6 +43,7 @@ impl Compass {
             f,
             step: initial_step,
             moves: [None, None],
+            combined: None,
             polls: 0,
             converged: false,
             merged_into: None,
@@ -65,6 +71,12 @@ impl Compass {
                 points.push(pattern);
             }
         }
+        if let Some(c) = &self.combined
+            && *c != self.x
+            && !points.contains(c)
+        {
+            points.push(c.clone());
+        }
         points
     }
 
@@ -78,6 +90,23 @@ impl Compass {
         min_step: f64,
     ) {
         self.polls += 1;
+        // Per coordinate, the best single-coordinate poll that beats x.
+        let mut combined = self.x.clone();
+        let mut improved = 0;
+        for i in 0..self.x.len() {
+            let mut best_i: Option<(f64, f64)> = None;
+            for (y, &v) in stencil.iter().zip(values) {
+                let only_i = (0..y.len()).all(|k| (k == i) != (y[k] == self.x[k]));
+                if only_i && v < best_i.map_or(self.f, |b| b.0) {
+                    best_i = Some((v, y[i]));
+                }
+            }
+            if let Some((_, v)) = best_i {
+                combined[i] = v;
+                improved += 1;
+            }
+        }
+        self.combined = (improved >= 2).then_some(combined);
         let mut best: Option<usize> = None;
         for (i, &v) in values.iter().enumerate() {
             if v < best.map_or(self.f, |b| values[b]) {
