@@ -272,7 +272,8 @@ def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, ou
                 cache_hits=res["counts"]["cache_hits"], wall=wall,
                 cpu=(c1.children_user + c1.children_system) - (c0.children_user + c0.children_system),
                 wall_inside=run["wall_seconds"],
-                stop=", ".join(f"{k}: {v}" for k, v in res["stop"].items()), curve=curve,
+                stop=", ".join(f"{k}: {res['stop'][k]}" for k in ("run", "anneal", "polish")
+                               if k in res["stop"]), curve=curve,
                 command=" ".join(cmd))
 
 
@@ -457,6 +458,30 @@ def render(runs, checks, meta):
             lines.append(f"| {case.replace('_', ' ')} m/s | {budget} | {method} | {np.median(fs):.5f} | "
                          f"{fs[0]:.5f} | {fs[-1]:.5f} | {near}/{len(fs)} | "
                          f"{np.mean([r['wall'] for r in rs]):.2f} |")
+    top = max(r["budget"] for r in runs)
+    marks = [n for n in (100, 200, 300, 500) if n < top]
+    if marks:
+        lines += ["", f"Anytime: best f minus the best known after N evaluations, read off the "
+                  f"budget-{top} runs' curves (median over the seeds run for the case), and the "
+                  "evaluations until the best came within 1e-3 of the best known (median; - if "
+                  "not in the median run).", "",
+                  "| case | method | seeds | " + " | ".join(f"gap at {n}" for n in marks)
+                  + f" | gap at {top} | evaluations to 1e-3 |",
+                  "|---|---|---|" + "---|" * (len(marks) + 2)]
+        groups = {}
+        for r in runs:
+            if r["budget"] == top:
+                groups.setdefault((r["case"], r["method"]), []).append(r)
+        for (case, method), rs in groups.items():
+            bk = best_known[case]
+            gaps = [f"{np.median([best_at(r['curve'], n) - bk for r in rs]):.5f}" for n in marks]
+            hits = [next((i + 1 for i, v in enumerate(r["curve"]) if v - bk <= 1e-3), math.inf)
+                    for r in rs]
+            hit = np.median(hits)
+            lines.append(f"| {case.replace('_', ' ')} m/s | {method} | {len(rs)} | "
+                         + " | ".join(gaps)
+                         + f" | {np.median([r['best_f'] - bk for r in rs]):.5f} | "
+                         + (f"{hit:.0f}" if math.isfinite(hit) else "-") + " |")
     lines.append("")
     lines.append("fmpy's objective at ours' best X against the Rust importer's f: largest relative "
                  f"difference {max(c['rel'] for c in checks):.1e} over {len(checks)} points.")

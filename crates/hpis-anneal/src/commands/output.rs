@@ -193,11 +193,16 @@ pub fn stop_explanation(r: &AnnealResult) -> String {
         StopReason::Budget => "annealing used its share of the budget".into(),
         _ => "no annealing".into(),
     };
-    match r.stop {
-        StopReason::Budget => format!("the budget of {budget} evaluations is spent ({anneal})"),
+    match (r.stop, r.polish_stop) {
+        (StopReason::Budget, _) => {
+            format!("the budget of {budget} evaluations is spent ({anneal})")
+        }
+        (_, StopReason::Skipped) => {
+            format!("ended after {n} of {budget} evaluations: {anneal}, no local search")
+        }
         _ => format!(
             "converged after {n} of {budget} evaluations: {anneal}, then the local search \
-             reached its minimum step"
+             converged"
         ),
     }
 }
