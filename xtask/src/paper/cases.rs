@@ -95,6 +95,10 @@ pub struct Settings {
     pub chain_length: usize,
     /// Share of the budget kept for the local search.
     pub polish_fraction: f64,
+    /// The final local search stops below this step (fraction of each
+    /// range): 1e-4 is 0.3 kg and 1 N·s/m, and moves f by under 1e-7 from
+    /// the optimiser's default 1e-6 on the study's cases.
+    pub polish_min_step: f64,
     /// The stop rule's patience (a share of the budget): annealing stops
     /// after `max(patience * budget, g)` evaluations without a gain, `g`
     /// the evaluation of the last one (`hpis-anneal optimize --patience`).
@@ -122,6 +126,7 @@ impl Default for Settings {
             penalty: "step:200".into(),
             chain_length: 1,
             polish_fraction: 0.3,
+            polish_min_step: 1e-4,
             patience: 0.15,
             extra_sets: Vec::new(),
         }
@@ -238,6 +243,7 @@ impl Case {
             chain_length: s.chain_length,
             polish: PolishConfig {
                 budget_fraction: s.polish_fraction,
+                min_step: s.polish_min_step,
                 ..PolishConfig::default()
             },
             stop: StopRule {
