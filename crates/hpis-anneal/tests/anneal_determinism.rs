@@ -177,10 +177,11 @@ fn a_budget_cut_run_resumed_with_the_full_budget_equals_uninterrupted() {
     let full = full.unwrap();
     assert_eq!(to_json(&full), to_json(&reference));
     assert!(computed.iter().all(|k| !before.contains(k)));
-    // The short run's annealing is a prefix of the full one's (its local
-    // search points are not): most of its evaluations were reused.
+    // The short run is a prefix of the full one's until its final local
+    // search (or its stop rule, whose patience is a share of the budget):
+    // most of its evaluations were reused.
     assert!(
-        full.session.from_store >= 400,
+        full.session.from_store >= 350,
         "{}",
         full.session.from_store
     );

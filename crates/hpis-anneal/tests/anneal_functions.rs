@@ -409,18 +409,15 @@ fn the_early_local_search_lands_on_the_faces_within_the_first_evaluations() {
         Improvements::default(),
     );
     let early = &with.early_polish;
+    // From the centre, before the start grid; the grid found nothing
+    // better, so no second early search.
     assert_eq!(early.len(), 1);
-    let best_start = with
-        .chains
-        .iter()
-        .map(|c| c.start_f)
-        .fold(f64::INFINITY, f64::min);
-    assert_eq!(early[0].start_f, best_start, "from the best start point");
+    assert_eq!(early[0].start_x, [0.0; 4]);
     assert_eq!(&early[0].final_x[..2], [5.0, -5.0], "exactly on both faces");
-    // 81 start points, then the compass search: within 1e-3 of the
-    // minimum in under 81 + 70 evaluations.
+    assert!(with.history[0].phase == Phase::EarlyPolish);
+    // Within 1e-3 of the minimum before the 81 start points are evaluated.
     let hit = evaluations_to(&with, 5.0, 1e-3).unwrap();
-    assert!(hit <= 150, "{hit}");
+    assert!(hit < 81, "{hit}");
     // Annealing alone (no local search) is far from it then.
     let without = solve(
         &off_centre,
@@ -430,7 +427,32 @@ fn the_early_local_search_lands_on_the_faces_within_the_first_evaluations() {
         off(|i| i.local_search = false),
     );
     assert!(without.early_polish.is_empty());
-    assert!(evaluations_to(&without, 5.0, 1e-3).is_none_or(|n| n > 2 * hit));
+    assert!(without.history[0].phase == Phase::Start);
+    assert!(evaluations_to(&without, 5.0, 1e-3).is_none_or(|n| n > 4 * hit));
+}
+
+#[test]
+fn a_start_point_better_than_the_centre_search_is_searched_early_too() {
+    // The centre's basin bottoms out at 1, and the search from there never
+    // leaves it; the start point 10/3 lies in the narrow basin of the
+    // minimum 0 at x = 3.3.
+    let two_basins = |x: &[f64]| (x[0] * x[0] + 1.0).min(50.0 * (x[0] - 3.3).powi(2));
+    let r = solve(&two_basins, &[(-5.0, 5.0)], 500, 1, Improvements::default());
+    let early = &r.early_polish;
+    assert_eq!(early.len(), 2, "{early:?}");
+    assert_eq!(early[0].start_x, [0.0]);
+    assert!(
+        (early[0].final_f - 1.0).abs() < 1e-5,
+        "{}",
+        early[0].final_f
+    );
+    assert_eq!(early[1].start_x, [-5.0 + 10.0 * 2.5 / 3.0]);
+    assert!(
+        (early[1].final_x[0] - 3.3).abs() < 1e-2,
+        "{:?}",
+        early[1].final_x
+    );
+    assert!(r.best.unwrap().f < 1e-7);
 }
 
 #[test]

@@ -84,10 +84,11 @@ pub struct PolishConfig {
     /// The search of one point stops when its step falls below this
     /// fraction of each range.
     pub min_step: f64,
-    /// Compass searches run right after the start points, from the best
-    /// this many of them (0: none). Optima on the box's faces are reached
-    /// by steps clamped onto them, so the answer comes early, not only in
-    /// the final share of the budget.
+    /// Early compass searches: from the box's centre before the start
+    /// points, then from the best this many of them if the best is better
+    /// than the centre's search found (0: neither). Optima on the box's
+    /// faces are reached by steps clamped onto them, so the answer comes
+    /// early, not only in the final share of the budget.
     pub early_points: usize,
     /// First step of those early searches (fraction of each range).
     pub early_step: f64,

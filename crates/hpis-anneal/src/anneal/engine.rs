@@ -188,6 +188,32 @@ pub fn anneal(
     let starts_charged = chains.len().min(config.budget);
     let anneal_limit = config.budget - config.polish_reserve().min(config.budget - starts_charged);
 
+    // Local search first: a compass search from the box's centre, before
+    // the start grid, so that a good answer does not wait for the grid's
+    // evaluations (it may use the whole budget; the grid then gets what
+    // is left).
+    if stop.load(Ordering::SeqCst) {
+        return Err(interrupted(&search));
+    }
+    let early_on = config.improvements.local_search && config.polish.early_points > 0;
+    let mut early: Vec<Compass> = Vec::new();
+    if early_on {
+        let centre = space.centre();
+        if let Some(looked) = search
+            .lookup(std::slice::from_ref(&centre), config.budget)?
+            .pop()
+        {
+            let f = looked.evaluation.f;
+            search.note(Phase::EarlyPolish, 0, None, &centre, &looked, f);
+            if f.is_finite() {
+                early.push(Compass::new(centre, f, config.polish.early_step));
+                let min_step = config.polish.early_min_step;
+                let (budget, phase) = (config.budget, Phase::EarlyPolish);
+                run_compass(&mut search, &mut early, 0, stop, budget, min_step, phase)?;
+            }
+        }
+    }
+
     // Round 0: the start points.
     if stop.load(Ordering::SeqCst) {
         return Err(interrupted(&search));
@@ -202,13 +228,14 @@ pub fn anneal(
     }
     search.report(Phase::Start);
 
-    let early = if config.improvements.local_search && config.polish.early_points > 0 {
-        // It may use the whole budget: with a budget too small for
-        // annealing, a local search from the best start is the best use.
-        early_polish(&mut search, &chains, stop, config.budget)?
-    } else {
-        Vec::new()
-    };
+    // Then from the best start points, if the grid found better than
+    // the search from the centre.
+    let probe_f = early.first().map_or(f64::INFINITY, |c| c.f);
+    let best_start = chains.iter().map(|c| c.f).fold(f64::INFINITY, f64::min);
+    if early_on && best_start < probe_f {
+        let more = early_polish(&mut search, &chains, stop, config.budget, early.len())?;
+        early.extend(more);
+    }
 
     // Annealing rounds; a stage is `chain_length` rounds.
     let (mut stages, mut rounds_in_stage) = (0usize, 0usize);
@@ -323,6 +350,7 @@ fn early_polish(
     chains: &[Chain],
     stop: &AtomicBool,
     limit: usize,
+    first_index: usize,
 ) -> Result<Vec<Compass>, AnnealError> {
     let p = &search.config.polish;
     let mut order: Vec<&Chain> = chains.iter().filter(|c| c.f.is_finite()).collect();
@@ -336,6 +364,7 @@ fn early_polish(
     run_compass(
         search,
         &mut searches,
+        first_index,
         stop,
         limit,
         min_step,
@@ -379,6 +408,7 @@ fn polish(
     let reason = run_compass(
         search,
         &mut searches,
+        0,
         stop,
         config.budget,
         min_step,
@@ -392,6 +422,8 @@ fn polish(
 fn run_compass(
     search: &mut Search<'_, '_>,
     searches: &mut [Compass],
+    // History numbers the searches from here.
+    first_index: usize,
     stop: &AtomicBool,
     limit: usize,
     min_step: f64,
@@ -436,7 +468,7 @@ fn run_compass(
             }
             let current = s.f;
             for (k, looked) in mine.iter().enumerate() {
-                search.note(phase, *i, None, &stencil[k], looked, current);
+                search.note(phase, first_index + *i, None, &stencil[k], looked, current);
             }
             offset += stencil.len();
             if got < stencil.len() {

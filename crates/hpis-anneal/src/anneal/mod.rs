@@ -20,13 +20,15 @@
 //! 3. **Acceptance**: Metropolis, `exp(-(f' - f) / T)`; a failed
 //!    evaluation has `f = +inf` and is never accepted by a chain at a
 //!    finite point (but a chain stuck on a failure moves on).
-//! 4. **Early local search** (`polish`): right after the start points,
-//!    a bounded compass search from the best `polish.early_points`
-//!    (default 1) of them, first step 0.25 of each range, down to 1e-3.
-//!    Its steps are clamped into the box, so it lands exactly on a face
-//!    when the optimum is there (every optimum of the HPIS study is), and
-//!    a good answer comes within the first few hundred evaluations, not
-//!    only at the end of the budget.
+//! 4. **Early local search** (`polish`): before the start points, a
+//!    bounded compass search from the centre of the box, first step 0.25
+//!    of each range, down to 1e-3; after them, the same from the best
+//!    `polish.early_points` (default 1) start points, if the best start is
+//!    better than what the search from the centre found. Its steps are
+//!    clamped into the box, so it lands exactly on a face when the optimum
+//!    is there (every optimum of the HPIS study is), and a good answer
+//!    comes within the first hundred evaluations, not only at the end of
+//!    the budget. Either search may use the whole budget.
 //! 5. **Temperature stages**: the chains share one temperature; after
 //!    `chain_length` (default 10) rounds it is updated (`adaptive`): plain
 //!    `T <- 0.98 T`, or adaptively from the stage's acceptance rate, which

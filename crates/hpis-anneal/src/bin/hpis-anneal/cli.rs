@@ -138,8 +138,8 @@ pub struct OptimizeArgs {
     /// Local search stops below this step (fraction of each range).
     #[arg(long, default_value_t = PolishConfig::default().min_step)]
     pub polish_min_step: f64,
-    /// Early local search: compass searches from this many of the best start points,
-    /// right after the start points (0: none).
+    /// Early local search: a compass search from the box's centre before the start points,
+    /// then from this many of the best start points if they are better (0: neither).
     #[arg(long, default_value_t = PolishConfig::default().early_points)]
     pub early_points: usize,
     /// First step of the early local search (fraction of each range).
