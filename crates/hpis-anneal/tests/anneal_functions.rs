@@ -166,9 +166,15 @@ fn without_local_search_there_is_no_polish_and_the_result_is_coarser() {
     );
     assert!(!without.config.improvements.local_search);
     assert_eq!(without.polish_stop, StopReason::Skipped);
-    assert!(without.polish.is_empty());
-    assert!(without.history.iter().all(|h| h.phase != Phase::Polish));
-    assert_eq!(without.counts.evaluations, 3_000);
+    assert!(without.polish.is_empty() && without.early_polish.is_empty());
+    assert!(
+        without
+            .history
+            .iter()
+            .all(|h| h.phase != Phase::Polish && h.phase != Phase::EarlyPolish)
+    );
+    assert!(!with.early_polish.is_empty());
+    assert!(without.counts.evaluations <= 3_000);
     let (fw, fo) = (with.best.unwrap().f, without.best.unwrap().f);
     assert!(fw < fo / 100.0, "with local search {fw}, without {fo}");
 }
@@ -289,10 +295,22 @@ fn with_every_improvement_off_it_still_runs() {
         memory: false,
         parallel: false,
     };
-    let r = solve(&branin, &[(-5.0, 10.0), (0.0, 15.0)], 1_000, 1, none);
+    let space = SearchBox::unnamed(&[(-5.0, 10.0), (0.0, 15.0)]).unwrap();
+    let mut config = AnnealConfig {
+        budget: 1_000,
+        improvements: none,
+        ..AnnealConfig::default()
+    };
+    // Without the stop rule the whole budget is spent.
+    config.stop.enabled = false;
+    let r = minimize(&branin, &space, &config, 2).unwrap();
     assert_eq!(r.config.improvements, none);
     assert_eq!(r.counts.evaluations, 1_000);
     assert_eq!(r.history.len(), 1_000);
+    assert_eq!(
+        (r.anneal_stop, r.stop),
+        (StopReason::Budget, StopReason::Budget)
+    );
     assert!(r.best.unwrap().f < 10.0);
 }
 
@@ -364,4 +382,155 @@ fn invalid_settings_are_refused_with_a_reason() {
         let e = minimize(&f, &space, &config, 1).unwrap_err();
         assert!(e.to_string().contains(needle), "{e}");
     }
+}
+
+/// A sphere whose centre lies outside the box: the minimum, 5, is on the
+/// faces x0 = 5 and x1 = -5 (as every optimum of the HPIS study is on its
+/// box's faces).
+fn off_centre(x: &[f64]) -> f64 {
+    (x[0] - 7.0).powi(2) + (x[1] + 6.0).powi(2) + (x[2] - 1.2).powi(2) + (x[3] + 0.7).powi(2)
+}
+
+/// Evaluations after which the best value was within `tol` of `target`.
+fn evaluations_to(r: &AnnealResult, target: f64, tol: f64) -> Option<usize> {
+    r.history
+        .iter()
+        .find(|h| h.best_f <= target + tol)
+        .map(|h| h.evaluations)
+}
+
+#[test]
+fn the_early_local_search_lands_on_the_faces_within_the_first_evaluations() {
+    let with = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    let early = &with.early_polish;
+    // From the centre, before the start grid; the grid found nothing
+    // better, so no second early search.
+    assert_eq!(early.len(), 1);
+    assert_eq!(early[0].start_x, [0.0; 4]);
+    assert_eq!(&early[0].final_x[..2], [5.0, -5.0], "exactly on both faces");
+    assert!(with.history[0].phase == Phase::EarlyPolish);
+    // Within 1e-3 of the minimum before the 81 start points are evaluated.
+    let hit = evaluations_to(&with, 5.0, 1e-3).unwrap();
+    assert!(hit < 81, "{hit}");
+    // Annealing alone (no local search) is far from it then.
+    let without = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        off(|i| i.local_search = false),
+    );
+    assert!(without.early_polish.is_empty());
+    assert!(without.history[0].phase == Phase::Start);
+    assert!(evaluations_to(&without, 5.0, 1e-3).is_none_or(|n| n > 4 * hit));
+}
+
+#[test]
+fn a_start_point_better_than_the_centre_search_is_searched_early_too() {
+    // The centre's basin bottoms out at 1, and the search from there never
+    // leaves it; the start point 10/3 lies in the narrow basin of the
+    // minimum 0 at x = 3.3.
+    let two_basins = |x: &[f64]| (x[0] * x[0] + 1.0).min(50.0 * (x[0] - 3.3).powi(2));
+    let r = solve(&two_basins, &[(-5.0, 5.0)], 500, 1, Improvements::default());
+    let early = &r.early_polish;
+    assert_eq!(early.len(), 2, "{early:?}");
+    assert_eq!(early[0].start_x, [0.0]);
+    assert!(
+        (early[0].final_f - 1.0).abs() < 1e-5,
+        "{}",
+        early[0].final_f
+    );
+    assert_eq!(early[1].start_x, [-5.0 + 10.0 * 2.5 / 3.0]);
+    assert!(
+        (early[1].final_x[0] - 3.3).abs() < 1e-2,
+        "{:?}",
+        early[1].final_x
+    );
+    assert!(r.best.unwrap().f < 1e-7);
+}
+
+#[test]
+fn the_stop_rule_ends_a_converged_run_early_without_losing_anything() {
+    let space = SearchBox::unnamed(&[(-5.0, 5.0); 4]).unwrap();
+    let mut config = AnnealConfig {
+        budget: 5_000,
+        ..AnnealConfig::default()
+    };
+    let stopped = minimize(&off_centre, &space, &config, 2).unwrap();
+    config.stop.enabled = false;
+    let full = minimize(&off_centre, &space, &config, 2).unwrap();
+    assert_eq!(stopped.anneal_stop, StopReason::Stalled);
+    assert_eq!(stopped.stop, StopReason::Converged);
+    assert_eq!(full.anneal_stop, StopReason::Budget);
+    // The rule: no gain for max(0.4 * budget, last gain) evaluations.
+    let waited = stopped.anneal_end - stopped.last_gain;
+    assert!(waited >= 2_000 && waited >= stopped.last_gain, "{waited}");
+    assert!(waited < 2_000 + 81, "one round more at most: {waited}");
+    assert!(
+        stopped.counts.evaluations < 3_000,
+        "{}",
+        stopped.counts.evaluations
+    );
+    let (fs, ff) = (
+        stopped.best.as_ref().unwrap().f,
+        full.best.as_ref().unwrap().f,
+    );
+    assert!(
+        fs - 5.0 < 1e-9 && fs <= ff + 1e-9,
+        "stopped {fs}, full budget {ff}"
+    );
+    // Up to where it stopped annealing, the run is the full-budget run.
+    let before_polish: Vec<_> = stopped
+        .history
+        .iter()
+        .take_while(|h| h.phase != Phase::Polish)
+        .collect();
+    assert_eq!(
+        before_polish.last().unwrap().evaluations,
+        stopped.anneal_end
+    );
+    let full_prefix: Vec<_> = full.history.iter().take(before_polish.len()).collect();
+    assert_eq!(before_polish, full_prefix);
+}
+
+#[test]
+fn the_budget_stays_a_hard_cap_with_the_stop_rule() {
+    for budget in [50, 100, 200] {
+        let r = solve(
+            &off_centre,
+            &[(-5.0, 5.0); 4],
+            budget,
+            1,
+            Improvements::default(),
+        );
+        assert_eq!(r.counts.evaluations, budget);
+        assert_eq!(r.stop, StopReason::Budget);
+        assert!(r.best.unwrap().f.is_finite());
+    }
+}
+
+#[test]
+fn compass_searches_that_meet_stop_and_say_where() {
+    // On the off-centre sphere every elite point leads to the one minimum:
+    // the later final searches join the first instead of repeating it.
+    let r = solve(
+        &off_centre,
+        &[(-5.0, 5.0); 4],
+        3_000,
+        1,
+        Improvements::default(),
+    );
+    assert!(r.polish.len() > 1);
+    assert!(
+        r.polish[1..].iter().all(|p| p.merged_into == Some(0)),
+        "{:?}",
+        r.polish
+    );
+    assert!(r.polish[0].merged_into.is_none() && r.polish[0].converged);
 }
