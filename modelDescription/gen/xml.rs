@@ -25,6 +25,16 @@ fn attr(out: &mut String, name: &str, value: &str) {
     write!(out, " {name}=\"{}\"", escape(value)).expect("writing to a String");
 }
 
+/// `<name a="v" .../>` on its own line, indented one level.
+fn empty_element(out: &mut String, name: &str, attrs: &[(&str, &str)]) {
+    *out += "  <";
+    *out += name;
+    for (k, v) in attrs {
+        attr(out, k, v);
+    }
+    *out += "/>\n";
+}
+
 pub fn model_description(t: &Table, guid: &str) -> String {
     let m = &t.model;
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -46,40 +56,40 @@ pub fn model_description(t: &Table, guid: &str) -> String {
     x += ">\n";
 
     // Both interfaces share the one binary and its state format (the schema puts ME first).
-    x += "  <ModelExchange";
-    for (k, v) in [
-        ("modelIdentifier", m.identifier.as_str()),
-        ("needsExecutionTool", "false"),
-        ("completedIntegratorStepNotNeeded", "false"),
-        ("canBeInstantiatedOnlyOncePerProcess", "false"),
-        ("canNotUseMemoryManagementFunctions", "false"),
-        ("canGetAndSetFMUstate", "true"),
-        ("canSerializeFMUstate", "true"),
-        ("providesDirectionalDerivative", "false"),
-    ] {
-        attr(&mut x, k, v);
-    }
-    x += "/>\n";
+    empty_element(
+        &mut x,
+        "ModelExchange",
+        &[
+            ("modelIdentifier", m.identifier.as_str()),
+            ("needsExecutionTool", "false"),
+            ("completedIntegratorStepNotNeeded", "false"),
+            ("canBeInstantiatedOnlyOncePerProcess", "false"),
+            ("canNotUseMemoryManagementFunctions", "false"),
+            ("canGetAndSetFMUstate", "true"),
+            ("canSerializeFMUstate", "true"),
+            ("providesDirectionalDerivative", "false"),
+        ],
+    );
 
     // What the binary really does: see crates/fmi2-export/ (state machine, FMU state) and
     // src/fmi/ (input derivatives).
-    x += "  <CoSimulation";
-    for (k, v) in [
-        ("modelIdentifier", m.identifier.as_str()),
-        ("needsExecutionTool", "false"),
-        ("canHandleVariableCommunicationStepSize", "true"),
-        ("canInterpolateInputs", "true"),
-        ("maxOutputDerivativeOrder", "0"),
-        ("canRunAsynchronuously", "false"),
-        ("canBeInstantiatedOnlyOncePerProcess", "false"),
-        ("canNotUseMemoryManagementFunctions", "false"),
-        ("canGetAndSetFMUstate", "true"),
-        ("canSerializeFMUstate", "true"),
-        ("providesDirectionalDerivative", "false"),
-    ] {
-        attr(&mut x, k, v);
-    }
-    x += "/>\n";
+    empty_element(
+        &mut x,
+        "CoSimulation",
+        &[
+            ("modelIdentifier", m.identifier.as_str()),
+            ("needsExecutionTool", "false"),
+            ("canHandleVariableCommunicationStepSize", "true"),
+            ("canInterpolateInputs", "true"),
+            ("maxOutputDerivativeOrder", "0"),
+            ("canRunAsynchronuously", "false"),
+            ("canBeInstantiatedOnlyOncePerProcess", "false"),
+            ("canNotUseMemoryManagementFunctions", "false"),
+            ("canGetAndSetFMUstate", "true"),
+            ("canSerializeFMUstate", "true"),
+            ("providesDirectionalDerivative", "false"),
+        ],
+    );
 
     x += "  <UnitDefinitions>\n";
     for (name, base) in &t.units {

@@ -529,23 +529,8 @@ impl Simulation {
             .map_err(|f| self.fault(f, t_next))?;
         let mut rms = self.rms.clone();
         if self.t >= t_settle - eps {
-            let statics = &self.derived.statics;
-            let (y0, y1) = (indices(&now.forces, statics), indices(&forces, statics));
-            rms.add_step(
-                &StepEnd {
-                    y: &y0,
-                    zr: now.road.zr,
-                    contact: self.contact(&now.forces),
-                },
-                &StepEnd {
-                    y: &y1,
-                    zr: road.end.zr,
-                    contact: self.contact(&forces),
-                },
-                &self.derived.couplings,
-                &road.integrals,
-                h,
-            );
+            let end = (&forces, &road.end);
+            self.add_rms(&mut rms, (&now.forces, &now.road), end, &road.integrals, h);
         }
         Ok(Stepped {
             t1: t_next,
@@ -557,6 +542,36 @@ impl Simulation {
             },
             rms,
         })
+    }
+
+    /// Adds to `rms` the piece from `a` to `b` (forces and road at each end), `h` long.
+    #[inline(always)]
+    fn add_rms(
+        &self,
+        rms: &mut RunningRms,
+        a: (&Forces, &RoadSample),
+        b: (&Forces, &RoadSample),
+        integrals: &RoadIntegrals,
+        h: f64,
+    ) {
+        let statics = &self.derived.statics;
+        let end = |(f, r): (&Forces, &RoadSample)| (indices(f, statics), r.zr, self.contact(f));
+        let ((ya, za, ca), (yb, zb, cb)) = (end(a), end(b));
+        rms.add_step(
+            &StepEnd {
+                y: &ya,
+                zr: za,
+                contact: ca,
+            },
+            &StepEnd {
+                y: &yb,
+                zr: zb,
+                contact: cb,
+            },
+            &self.derived.couplings,
+            integrals,
+            h,
+        );
     }
 
     fn commit(&mut self, s: Stepped, grid_next: f64) {
@@ -738,23 +753,8 @@ impl Simulation {
                 self.derived.veh.has_tyre_damping(),
                 self.derived.road_cross,
             );
-            let statics = &self.derived.statics;
-            let (y0, y1) = (indices(&start.forces, statics), indices(&f, statics));
-            rms.add_step(
-                &StepEnd {
-                    y: &y0,
-                    zr: start.road.zr,
-                    contact: self.contact(&start.forces),
-                },
-                &StepEnd {
-                    y: &y1,
-                    zr: road.zr,
-                    contact: self.contact(&f),
-                },
-                &self.derived.couplings,
-                &part.integrals,
-                t - self.t,
-            );
+            let a = (&start.forces, &start.road);
+            self.add_rms(&mut rms, a, (&f, &road), &part.integrals, t - self.t);
         }
         let out = self.outputs_of(&y, &f, &road, rms.rms(), t)?;
         self.inside = Some((t, out.clone()));

@@ -261,20 +261,7 @@ fn fit_mode(
         "objective": "sum of squared relative errors",
         "simulation": { "stop": s.stop, "step": s.comm_step },
     });
-    let jpath = out.join("journal.jsonl");
-    let mut journal = match Journal::open(&jpath, &identity) {
-        Err(JournalError::Mismatch { .. }) => {
-            let aside = super::move_aside(&jpath)?;
-            bar.println(&format!(
-                "warning: {} was written for another FMU or settings; moved to {}",
-                jpath.display(),
-                aside.display()
-            ));
-            Journal::open(&jpath, &identity)
-        }
-        other => other,
-    }
-    .map_err(|e| e.to_string())?;
+    let mut journal = open_journal(out, &identity, bar)?;
     let workers = (0..s.threads)
         .map(|i| {
             Ok(CalWorker {
@@ -286,38 +273,17 @@ fn fit_mode(
             })
         })
         .collect::<Result<Vec<_>, String>>()?;
-    let mut pool = WorkerPool::new(workers).map_err(|e| e.0)?;
-    let progress = |p: &Progress| {
-        bar.set(
-            offset + p.evaluations.min(budget) as u64,
-            &format!(
-                "calibrate rear_track={mode} ({}) misfit = {:.5}",
-                p.phase.name(),
-                p.best_f
-            ),
-        );
-    };
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let result = anneal(
+    let result = run_fit(
         &space,
         &config,
-        &mut pool,
+        workers,
         &mut journal,
-        RunControl {
-            stop: &stop,
-            progress: Some(&progress),
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    std::fs::write(
-        out.join("convergence.csv"),
-        hpis_anneal::commands::convergence_csv(&result),
-    )
-    .map_err(|e| e.to_string())?;
-    let best = result
-        .best
-        .as_ref()
-        .ok_or("no calibration point succeeded")?;
+        bar,
+        (offset, budget),
+        &format!("calibrate rear_track={mode}"),
+        out,
+    )?;
+    let best = result.best.as_ref().expect("run_fit has a best point");
     let rms: [f64; 6] = best.terms[..6].try_into().map_err(|_| "bad terms")?;
     let on_bounds = DIMS
         .iter()
@@ -529,6 +495,72 @@ pub fn run(a: &CalibrateArgs) -> Result<(), String> {
     .map_err(|e| format!("{}: {e}", jpath.display()))?;
     println!("wrote {} and {}", path.display(), jpath.display());
     Ok(())
+}
+
+/// The journal at `out/journal.jsonl` for `identity`: one written for another FMU or other
+/// settings is moved aside, with a warning.
+pub(super) fn open_journal(
+    out: &Path,
+    identity: &serde_json::Value,
+    bar: &Bar,
+) -> Result<Journal, String> {
+    let jpath = out.join("journal.jsonl");
+    match Journal::open(&jpath, identity) {
+        Err(JournalError::Mismatch { .. }) => {
+            let aside = super::move_aside(&jpath)?;
+            bar.println(&format!(
+                "warning: {} was written for another FMU or settings; moved to {}",
+                jpath.display(),
+                aside.display()
+            ));
+            Journal::open(&jpath, identity)
+        }
+        other => other,
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// One fit: the annealer over `workers`, its progress on `bar` (`label (phase) misfit = f`,
+/// from `offset` of `budget`), `out/convergence.csv` written. The result has a best point.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_fit<W: Worker + Send>(
+    space: &SearchBox,
+    config: &AnnealConfig,
+    workers: Vec<W>,
+    journal: &mut Journal,
+    bar: &Bar,
+    (offset, budget): (u64, usize),
+    label: &str,
+    out: &Path,
+) -> Result<hpis_anneal::anneal::AnnealResult, String> {
+    let mut pool = WorkerPool::new(workers).map_err(|e| e.0)?;
+    let progress = |p: &Progress| {
+        bar.set(
+            offset + p.evaluations.min(budget) as u64,
+            &format!("{label} ({}) misfit = {:.5}", p.phase.name(), p.best_f),
+        );
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let result = anneal(
+        space,
+        config,
+        &mut pool,
+        journal,
+        RunControl {
+            stop: &stop,
+            progress: Some(&progress),
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    std::fs::write(
+        out.join("convergence.csv"),
+        hpis_anneal::commands::convergence_csv(&result),
+    )
+    .map_err(|e| e.to_string())?;
+    if result.best.is_none() {
+        return Err("no calibration point succeeded".into());
+    }
+    Ok(result)
 }
 
 #[cfg(test)]

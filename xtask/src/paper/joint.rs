@@ -16,13 +16,11 @@ use serde_json::json;
 
 use fmi2_import::{Fmu, Value};
 use hpis_anneal::anneal::{
-    AnnealConfig, Evaluation, PolishConfig, Progress, RunControl, SearchBox, StartGrid, Worker,
-    WorkerFailure, WorkerPool, anneal,
+    AnnealConfig, Evaluation, PolishConfig, SearchBox, StartGrid, Worker, WorkerFailure,
 };
-use hpis_anneal::journal::{Journal, JournalError};
 
 use super::args::{self, CalibrateArgs};
-use super::calibrate::{DIMS, Dim, MAX_STATIC, vehicle};
+use super::calibrate::{DIMS, Dim, MAX_STATIC, open_journal, run_fit, vehicle};
 use super::cases::Settings;
 use super::preset::{self, Preset};
 use super::progress::Bar;
@@ -279,20 +277,7 @@ fn fit(
         "objective": "sum of squared relative errors over Table 3",
         "simulation": { "stop": s.stop, "step": s.comm_step },
     });
-    let jpath = out.join("journal.jsonl");
-    let mut journal = match Journal::open(&jpath, &identity) {
-        Err(JournalError::Mismatch { .. }) => {
-            let aside = super::move_aside(&jpath)?;
-            bar.println(&format!(
-                "warning: {} was written for another FMU or settings; moved to {}",
-                jpath.display(),
-                aside.display()
-            ));
-            Journal::open(&jpath, &identity)
-        }
-        other => other,
-    }
-    .map_err(|e| e.to_string())?;
+    let mut journal = open_journal(out, &identity, bar)?;
     let workers = (0..s.threads)
         .map(|i| {
             Ok(JointWorker {
@@ -305,39 +290,18 @@ fn fit(
             })
         })
         .collect::<Result<Vec<_>, String>>()?;
-    let mut pool = WorkerPool::new(workers).map_err(|e| e.0)?;
     let tag = h.tag();
-    let progress = |p: &Progress| {
-        bar.set(
-            offset + p.evaluations.min(budget) as u64,
-            &format!(
-                "joint {tag} seed {seed} ({}) misfit = {:.5}",
-                p.phase.name(),
-                p.best_f
-            ),
-        );
-    };
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let result = anneal(
+    let result = run_fit(
         &space,
         &config,
-        &mut pool,
+        workers,
         &mut journal,
-        RunControl {
-            stop: &stop,
-            progress: Some(&progress),
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    std::fs::write(
-        out.join("convergence.csv"),
-        hpis_anneal::commands::convergence_csv(&result),
-    )
-    .map_err(|e| e.to_string())?;
-    let best = result
-        .best
-        .as_ref()
-        .ok_or("no calibration point succeeded")?;
+        bar,
+        (offset, budget),
+        &format!("joint {tag} seed {seed}"),
+        out,
+    )?;
+    let best = result.best.as_ref().expect("run_fit has a best point");
     // terms: S0's six and its two static compressions, S1's six, S2's six.
     let t = &best.terms;
     let rms: [[f64; 6]; 3] = [
