@@ -3,6 +3,8 @@
 //! FMU-state round trips, and the refusals. Integration by real importers is tested against the
 //! built `.fmu` in `fmu-tests/test_model_exchange.py`.
 
+mod common;
+
 use hpis::sim::continuous::{EVENT_INDICATORS, STATES};
 use hpis::{Inputs, Layout, Params, RoadSource, Simulation, StrutModel};
 
@@ -278,40 +280,17 @@ fn a_tunable_that_moves_the_s2_branch_force_says_so() {
 /// The same face through the exported C functions: the adapter's checks in front of this
 /// model (the adapter's own tests use a one-state model).
 mod c_abi {
-    use fmi2_test_master::sys::{self, fmi2ModelExchange};
-    use fmi2_test_master::{Master, Sink, Status, status};
-    use hpis::fmi::{FUNCTIONS, GUID, ME_FUNCTIONS, vr};
+    use super::common::MeInstance as Me;
+    use fmi2_test_master::sys;
+    use fmi2_test_master::{Status, status};
+    use hpis::fmi::{FUNCTIONS, ME_FUNCTIONS, vr};
 
     const NX: usize = hpis::sim::continuous::STATES;
 
-    struct Me {
-        c: sys::fmi2Component,
-        sink: Box<Sink>,
-        _cb: Box<sys::fmi2CallbackFunctions>,
-    }
-
-    impl Drop for Me {
-        fn drop(&mut self) {
-            unsafe { (FUNCTIONS.fmi2FreeInstance)(self.c) };
-        }
-    }
-
     /// An instance for Model Exchange, initialized, in event mode.
     fn me(reals: &[(u32, f64)]) -> Me {
-        let sink = Sink::new();
-        let cb = Box::new(sink.callbacks());
-        let guid = std::ffi::CString::new(GUID).unwrap();
-        let c = Master::new(&FUNCTIONS, GUID).instantiate_raw_as(
-            Some(c"me"),
-            fmi2ModelExchange,
-            Some(&guid),
-            None,
-            Some(&cb),
-            false,
-            false,
-        );
-        assert!(!c.is_null(), "{:?}", sink.take_log());
-        let me = Me { c, sink, _cb: cb };
+        let me = Me::new(c"me");
+        let c = me.c;
         unsafe {
             assert_eq!((FUNCTIONS.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 1, 20.0), 0);
             assert_eq!((FUNCTIONS.fmi2EnterInitializationMode)(c), 0);

@@ -6,10 +6,10 @@
 
 mod common;
 
-use common::seeded_runner;
-use fmi2_test_master::sys::{self, fmi2ModelExchange};
-use fmi2_test_master::{Master, Sink, Status, status};
-use hpis::fmi::{FUNCTIONS, GUID, ME_FUNCTIONS, vr};
+use common::{MeInstance, seeded_runner};
+use fmi2_test_master::sys;
+use fmi2_test_master::{Status, status};
+use hpis::fmi::{FUNCTIONS, ME_FUNCTIONS, vr};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError};
 
@@ -141,9 +141,8 @@ fn op() -> impl Strategy<Value = Op> {
 
 /// One instance under test and the standard's view of it.
 struct World {
+    me: MeInstance,
     c: sys::fmi2Component,
-    sink: Box<Sink>,
-    _cb: Box<sys::fmi2CallbackFunctions>,
     st: St,
     x: [f64; NX],
     nominal: [f64; NX],
@@ -155,7 +154,6 @@ impl Drop for World {
         for (s, _) in &mut self.snapshots {
             unsafe { (FUNCTIONS.fmi2FreeFMUstate)(self.c, s) };
         }
-        unsafe { (FUNCTIONS.fmi2FreeInstance)(self.c) };
     }
 }
 
@@ -171,23 +169,10 @@ fn finite(what: &str, v: &[f64]) -> Result<(), TestCaseError> {
 
 impl World {
     fn new() -> World {
-        let sink = Sink::new();
-        let cb = Box::new(sink.callbacks());
-        let guid = std::ffi::CString::new(GUID).unwrap();
-        let c = Master::new(&FUNCTIONS, GUID).instantiate_raw_as(
-            Some(c"me-sequence"),
-            fmi2ModelExchange,
-            Some(&guid),
-            None,
-            Some(&cb),
-            false,
-            false,
-        );
-        assert!(!c.is_null(), "{:?}", sink.take_log());
+        let me = MeInstance::new(c"me-sequence");
         World {
-            c,
-            sink,
-            _cb: cb,
+            c: me.c,
+            me,
             st: St::Instantiated,
             x: [0.0; NX],
             nominal: [1.0; NX],
@@ -199,7 +184,7 @@ impl World {
     /// the standard leaves it open. Tracks the state an answer leaves.
     fn check(&mut self, f: &str, ok: Option<bool>, got: i32) -> Result<bool, TestCaseError> {
         let got = status(got);
-        let log = self.sink.take_log();
+        let log = self.me.sink.take_log();
         if got == Status::Fatal {
             return Err(TestCaseError::fail(format!("{f}: Fatal {log:?}")));
         }

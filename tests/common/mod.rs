@@ -52,3 +52,41 @@ pub fn seeded_runner(
     let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &bytes);
     (TestRunner::new_with_rng(config, rng), seed)
 }
+
+/// A Model Exchange instance of the FMU, logging to its own sink; freed on drop. The test
+/// master's `Instance` is for Co-Simulation.
+pub struct MeInstance {
+    pub c: fmi2_test_master::sys::fmi2Component,
+    pub sink: Box<fmi2_test_master::Sink>,
+    // The FMU may keep the pointers of its callbacks until it is freed.
+    _callbacks: Box<fmi2_test_master::sys::fmi2CallbackFunctions>,
+}
+
+impl MeInstance {
+    pub fn new(name: &std::ffi::CStr) -> MeInstance {
+        let sink = fmi2_test_master::Sink::new();
+        let callbacks = Box::new(sink.callbacks());
+        let guid = std::ffi::CString::new(GUID).unwrap();
+        let c = Master::new(&FUNCTIONS, GUID).instantiate_raw_as(
+            Some(name),
+            fmi2_test_master::sys::fmi2ModelExchange,
+            Some(&guid),
+            None,
+            Some(&callbacks),
+            false,
+            false,
+        );
+        assert!(!c.is_null(), "{:?}", sink.take_log());
+        MeInstance {
+            c,
+            sink,
+            _callbacks: callbacks,
+        }
+    }
+}
+
+impl Drop for MeInstance {
+    fn drop(&mut self) {
+        unsafe { (FUNCTIONS.fmi2FreeInstance)(self.c) };
+    }
+}

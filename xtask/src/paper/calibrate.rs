@@ -231,22 +231,7 @@ fn fit_mode(
             Some(vec![d.lower + 0.25 * w, d.lower + 0.75 * w])
         })
         .collect();
-    let config = AnnealConfig {
-        seed: s.search_seed,
-        budget,
-        // The misfit is O(0.01-1): start hot enough to accept most moves.
-        initial_temperature: 1.0,
-        chain_length: 1,
-        starts: StartGrid {
-            points_per_dimension: 2,
-            explicit,
-        },
-        polish: PolishConfig {
-            budget_fraction: 0.3,
-            ..PolishConfig::default()
-        },
-        ..AnnealConfig::default()
-    };
+    let config = fit_config(s.search_seed, budget, explicit);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let identity = json!({
         "task": "hpis xtask calibrate",
@@ -495,6 +480,30 @@ pub fn run(a: &CalibrateArgs) -> Result<(), String> {
     .map_err(|e| format!("{}: {e}", jpath.display()))?;
     println!("wrote {} and {}", path.display(), jpath.display());
     Ok(())
+}
+
+/// The annealer's settings of a calibration fit, from the given start points.
+pub(super) fn fit_config(
+    seed: u64,
+    budget: usize,
+    explicit: Vec<Option<Vec<f64>>>,
+) -> AnnealConfig {
+    AnnealConfig {
+        seed,
+        budget,
+        // The misfit is O(0.01-1): start hot enough to accept most moves.
+        initial_temperature: 1.0,
+        chain_length: 1,
+        starts: StartGrid {
+            points_per_dimension: 2,
+            explicit,
+        },
+        polish: PolishConfig {
+            budget_fraction: 0.3,
+            ..PolishConfig::default()
+        },
+        ..AnnealConfig::default()
+    }
 }
 
 /// The journal at `out/journal.jsonl` for `identity`: one written for another FMU or other

@@ -15,12 +15,10 @@ use serde::Serialize;
 use serde_json::json;
 
 use fmi2_import::{Fmu, Value};
-use hpis_anneal::anneal::{
-    AnnealConfig, Evaluation, PolishConfig, SearchBox, StartGrid, Worker, WorkerFailure,
-};
+use hpis_anneal::anneal::{Evaluation, SearchBox, Worker, WorkerFailure};
 
 use super::args::{self, CalibrateArgs};
-use super::calibrate::{DIMS, Dim, MAX_STATIC, open_journal, run_fit, vehicle};
+use super::calibrate::{DIMS, Dim, MAX_STATIC, fit_config, open_journal, run_fit, vehicle};
 use super::cases::Settings;
 use super::preset::{self, Preset};
 use super::progress::Bar;
@@ -248,21 +246,7 @@ fn fit(
             })
         })
         .collect();
-    let config = AnnealConfig {
-        seed,
-        budget,
-        initial_temperature: 1.0,
-        chain_length: 1,
-        starts: StartGrid {
-            points_per_dimension: 2,
-            explicit,
-        },
-        polish: PolishConfig {
-            budget_fraction: 0.3,
-            ..PolishConfig::default()
-        },
-        ..AnnealConfig::default()
-    };
+    let config = fit_config(seed, budget, explicit);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let identity = json!({
         "task": "hpis xtask calibrate --joint",
