@@ -115,16 +115,14 @@ impl InternalRoad {
                     (last as f64 - pf0) * inv_rate,
                 );
                 out.add_piece(0.0, ta, za, ja);
-                if last - first >= FEW_PIECES {
-                    let sums = if cross {
-                        KnotSums::of::<true>(first, last, front, rear, lag)
-                    } else {
-                        KnotSums::of::<false>(first, last, front, rear, lag)
-                    };
+                if last - first >= FEW_PIECES && front.has_sums() && rear.has_sums() {
+                    let same = self.track == RearTrack::Same;
+                    let sums = KnotSums::of(first, last, (front, rear), lag, same, cross);
                     sums.add_to(&mut out, inv_rate, ta, tb, ja, jb);
                 } else {
                     // A few pieces (the default road): Simpson on each is cheaper than the
-                    // sums' set-up.
+                    // sums' set-up. (A road without prefix sums never has many: see
+                    // `InternalRoad::share`.)
                     let (mut t, mut z) = (ta, ja);
                     for j in first + 1..=last {
                         let tj = (j as f64 - pf0) * inv_rate;
@@ -174,8 +172,9 @@ impl InternalRoad {
 
 /// Sums over the knots `first..=last` of both wheels' piecewise-linear roads, from which the
 /// whole pieces between them integrate in closed form: every interior knot carries a full hat
-/// function, the two end knots half of one. Some fifteen multiply-adds per knot where Simpson
-/// on each piece takes some sixty; the kernel road (2.5 mm) has forty knots per 10 ms step.
+/// function, the two end knots half of one. They come from the profiles' block prefix sums
+/// (`sums`) in O(1 + n/32) per wheel, however many knots a step spans (the kernel road, 2.5 mm,
+/// has forty per 10 ms step).
 struct KnotSums {
     /// Per wheel: `sum z_m`, `sum m z_m`, `sum m^2 z_m` (`m` counts from `first`).
     s: [[f64; 3]; 2],
@@ -186,115 +185,8 @@ struct KnotSums {
     x: [f64; 3],
 }
 
-/// Two lanes, added and multiplied lane by lane: what LLVM keeps in one SSE2 register.
-#[derive(Clone, Copy)]
-#[repr(C, align(16))]
-struct F2([f64; 2]);
-
-impl std::ops::Add for F2 {
-    type Output = F2;
-    #[inline(always)]
-    fn add(self, o: F2) -> F2 {
-        F2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
-    }
-}
-
-impl std::ops::Mul for F2 {
-    type Output = F2;
-    #[inline(always)]
-    fn mul(self, o: F2) -> F2 {
-        F2([self.0[0] * o.0[0], self.0[1] * o.0[1]])
-    }
-}
-
-impl F2 {
-    #[inline(always)]
-    fn sum(self) -> f64 {
-        self.0[0] + self.0[1]
-    }
-}
-
 /// Below this many whole pieces in a step, Simpson on each piece.
-const FEW_PIECES: u64 = 6;
-
-impl Window<'_> {
-    /// Calls `f(run, m)` for the contiguous runs of the ring that hold samples `j..j + n`, `m`
-    /// counting the samples before each run.
-    #[inline(always)]
-    fn runs(&self, mut j: u64, n: usize, mut f: impl FnMut(&[f64], usize)) {
-        let mut done = 0;
-        while done < n {
-            let i = (j & self.mask) as usize;
-            let run = (n - done).min(self.z.len() - i);
-            f(&self.z[i..i + run], done);
-            done += run;
-            j += run as u64;
-        }
-    }
-}
-
-/// One wheel's knot sums, lane-wise (lane 1 takes every other knot): `sum z`, `sum m z`,
-/// `sum m^2 z`, `sum z^2`, `sum z_m z_m+1`.
-#[derive(Clone, Copy)]
-struct WheelSums([F2; 5]);
-
-impl WheelSums {
-    /// Over knots `j..j + n` of `w` (`m` from 0).
-    #[inline(always)]
-    fn of(w: Window, j: u64, n: usize) -> Self {
-        // Every knot goes to the lane of its parity, in order, however the ring splits the
-        // knots into runs: the sums are the same bit for bit from a ring or a shared sequence.
-        let zero = F2([0.0; 2]);
-        let mut acc = [zero; 5];
-        let mut last: Option<f64> = None;
-        w.runs(
-            j,
-            n,
-            #[inline(always)]
-            |z, m0| {
-                let one = |acc: &mut [F2; 5], k: usize| {
-                    let (a, m, lane) = (z[k], (m0 + k) as f64, (m0 + k) % 2);
-                    acc[0].0[lane] += a;
-                    acc[1].0[lane] += m * a;
-                    acc[2].0[lane] += m * m * a;
-                    acc[3].0[lane] += a * a;
-                    if k + 1 < z.len() {
-                        acc[4].0[lane] += a * z[k + 1];
-                    }
-                };
-                if let (Some(prev), Some(&first)) = (last, z.first()) {
-                    // The neighbours across the end of the ring.
-                    acc[4].0[(m0 - 1) % 2] += prev * first;
-                }
-                let mut k = 0;
-                if m0 % 2 == 1 && !z.is_empty() {
-                    one(&mut acc, 0);
-                    k = 1;
-                }
-                let [mut s0, mut s1, mut s2, mut p, mut x] = acc;
-                let mut m = F2([(m0 + k) as f64, (m0 + k) as f64 + 1.0]);
-                while k + 2 < z.len() {
-                    let a = F2([z[k], z[k + 1]]);
-                    let an = F2([z[k + 1], z[k + 2]]);
-                    let m2 = m * m;
-                    s0 = s0 + a;
-                    s1 = s1 + m * a;
-                    s2 = s2 + m2 * a;
-                    p = p + a * a;
-                    x = x + a * an;
-                    m = m + F2([2.0, 2.0]);
-                    k += 2;
-                }
-                acc = [s0, s1, s2, p, x];
-                for k in k..z.len() {
-                    one(&mut acc, k);
-                }
-                last = z.last().copied();
-            },
-        );
-        WheelSums(acc)
-    }
-}
+pub(super) const FEW_PIECES: u64 = 6;
 
 /// `sum f_m r_m` and `sum (f_m r_m+1 + f_m+1 r_m)` over knots `jf..jf + n` of `f` and
 /// `jr..jr + n` of `r` (scalar: only S1 needs them).
@@ -314,17 +206,29 @@ fn cross_sums(f: Window, jf: u64, r: Window, jr: u64, n: usize) -> (f64, f64) {
 }
 
 impl KnotSums {
-    /// The sums over knots `first..=last` of `front`, and of `rear` `lag` samples behind.
-    /// Without `CROSS` the products of the two wheels' heights are left at zero.
+    /// The sums over knots `first..=last` of `front`, and of `rear` `lag` samples behind
+    /// (`same`: the rear wheel reads the front's knots). Without `cross` the products of the two
+    /// wheels' heights are left at zero; with it they take O(n) unless `same`.
     #[inline]
-    fn of<const CROSS: bool>(first: u64, last: u64, front: Window, rear: Window, lag: u64) -> Self {
-        let n = (last - first + 1) as usize;
-        let f = WheelSums::of(front, first, n).0.map(F2::sum);
-        let r = WheelSums::of(rear, first - lag, n).0.map(F2::sum);
-        let (p2, x2) = if CROSS {
-            cross_sums(front, first, rear, first - lag, n)
+    fn of(
+        first: u64,
+        last: u64,
+        (front, rear): (Window, Window),
+        lag: u64,
+        same: bool,
+        cross: bool,
+    ) -> Self {
+        let n = last - first + 1;
+        let f = front.run_sums(first, n);
+        let r = if same {
+            f
         } else {
-            (0.0, 0.0)
+            rear.run_sums(first - lag, n)
+        };
+        let (p2, x2) = match (cross, same) {
+            (false, _) => (0.0, 0.0),
+            (true, true) => (f[3], 2.0 * f[4]),
+            (true, false) => cross_sums(front, first, rear, first - lag, n as usize),
         };
         KnotSums {
             s: [[f[0], f[1], f[2]], [r[0], r[1], r[2]]],
@@ -369,7 +273,6 @@ impl KnotSums {
 
 #[cfg(test)]
 mod tests {
-    use super::super::profile::tests::reference_profile;
     use super::*;
     use crate::model::types::Params;
 
@@ -482,40 +385,6 @@ mod tests {
                 }
                 t += h;
             }
-        }
-    }
-
-    #[test]
-    fn knot_sums_do_not_depend_on_where_the_ring_wraps() {
-        let z = reference_profile(7, 0.01, 0.999, 3000);
-        let linear = Window {
-            z: &z,
-            mask: u64::MAX,
-        };
-        for (first, n) in [
-            (1000, 40),
-            (1010, 37),
-            (1023, 2),
-            (1020, 300),
-            (2047, 1),
-            (1990, 77),
-        ] {
-            // A ring of 1024 that holds samples first - 100 .. first + 924.
-            let mut ring = vec![0.0; 1024];
-            for i in first - 100..first + 924 {
-                ring[i % 1024] = z[i];
-            }
-            let ring = Window {
-                z: &ring,
-                mask: 1023,
-            };
-            let bits = |w: WheelSums| w.0.map(|l| l.0.map(f64::to_bits));
-            assert_eq!(
-                bits(WheelSums::of(linear, first as u64, n)),
-                bits(WheelSums::of(ring, first as u64, n)),
-                "knots {first}..{}",
-                first + n
-            );
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use super::cache::{self, BLOCK, Key, Sequence};
 use super::rng::PolarNormal;
+use super::sums::{self, BlockSums};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -23,6 +24,8 @@ pub struct Profile {
     /// Samples generated so far (a whole number of blocks); the next one has this index.
     pub(super) generated: u64,
     pub(super) ring: Vec<f64>,
+    /// The ring's block prefix sums ([`sums`]), kept with it; derived, so not serialized.
+    ring_sums: Vec<BlockSums>,
     /// When set, samples are read from here and `ring` and `normal` are stale.
     pub(super) shared: Option<Arc<Sequence>>,
 }
@@ -31,6 +34,9 @@ pub struct Profile {
 #[derive(Clone, Copy)]
 pub(super) struct Window<'a> {
     pub(super) z: &'a [f64],
+    /// The block prefix sums of `z`, alike indexed; empty when not made (a shared sequence
+    /// whose steps never span many knots).
+    pub(super) s: &'a [BlockSums],
     pub(super) mask: u64,
 }
 
@@ -38,6 +44,16 @@ impl Window<'_> {
     #[inline(always)]
     pub(super) fn get(&self, i: u64) -> f64 {
         self.z[(i & self.mask) as usize]
+    }
+
+    pub(super) fn has_sums(&self) -> bool {
+        !self.s.is_empty()
+    }
+
+    /// [`sums::over_run`] over samples `j..j + n` (`n >= 1`; needs [`has_sums`](Self::has_sums)).
+    #[inline(always)]
+    pub(super) fn run_sums(&self, j: u64, n: u64) -> [f64; 5] {
+        sums::over_run(j, n, |t| self.get(t), |t| self.s[(t & self.mask) as usize])
     }
 }
 
@@ -72,6 +88,9 @@ impl Serialize for Profile {
 impl<'de> Deserialize<'de> for Profile {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let st = ProfileState::deserialize(d)?;
+        let ring = st.ring.into_owned();
+        let mut ring_sums = vec![[0.0; 5]; ring.len()];
+        sums::fill_all(&ring, &mut ring_sums);
         Ok(Profile {
             normal: st.normal,
             seed: st.seed,
@@ -79,7 +98,8 @@ impl<'de> Deserialize<'de> for Profile {
             phi: st.phi,
             innovation: st.innovation,
             generated: st.generated,
-            ring: st.ring.into_owned(),
+            ring,
+            ring_sums,
             shared: None,
         })
     }
@@ -138,6 +158,7 @@ impl Profile {
             innovation: sigma * (1.0 - phi * phi).sqrt(),
             generated: 0,
             ring: vec![0.0; len],
+            ring_sums: vec![[0.0; 5]; len],
             shared: None,
         }
     }
@@ -160,10 +181,12 @@ impl Profile {
         match &self.shared {
             Some(seq) => Window {
                 z: &seq.z,
+                s: seq.sums.get().map_or(&[], Vec::as_slice),
                 mask: u64::MAX,
             },
             None => Window {
                 z: &self.ring,
+                s: &self.ring_sums,
                 mask: self.ring.len() as u64 - 1,
             },
         }
@@ -196,11 +219,27 @@ impl Profile {
                 generate_block(&mut normal, prev, self.coefficients(), |_, v| z.push(v));
                 after.push(normal.clone());
             }
-            let seq = Arc::new(Sequence { z, after });
+            let seq = Arc::new(Sequence {
+                z,
+                after,
+                sums: Default::default(),
+            });
             cache::put(key, seq.clone());
             seq
         });
         self.shared = Some(seq);
+    }
+
+    /// Makes the shared sequence's block prefix sums, once per process and sequence: for roads
+    /// whose steps span many knots (the ring always keeps its own).
+    pub fn share_sums(&mut self) {
+        if let Some(seq) = &self.shared {
+            seq.sums.get_or_init(|| {
+                let mut s = vec![[0.0; 5]; seq.z.len()];
+                sums::fill_all(&seq.z, &mut s);
+                s
+            });
+        }
     }
 
     /// How many samples the shared sequence holds (0 when not shared).
@@ -257,6 +296,7 @@ impl Profile {
                 let mut ring = std::mem::take(&mut self.ring);
                 self.normal = self.unshare_into(&seq, &mut ring);
                 self.ring = ring;
+                sums::fill_all(&self.ring, &mut self.ring_sums);
             }
         }
         let mask = self.ring.len() as u64 - 1;
@@ -268,6 +308,9 @@ impl Profile {
             generate_block(&mut self.normal, prev, coefficients, |k, z| {
                 ring[((g + k) & mask) as usize] = z;
             });
+            // A block is contiguous in the ring: its length is a multiple of BLOCK.
+            let at = (g & mask) as usize..((g & mask) + BLOCK) as usize;
+            sums::fill_all(&self.ring[at.clone()], &mut self.ring_sums[at]);
             self.generated += BLOCK;
         }
     }
