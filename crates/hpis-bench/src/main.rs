@@ -77,6 +77,8 @@ impl LoadMeter {
 enum Road {
     Default,
     Kernel,
+    /// The default road's class, speed and vehicle at another sample spacing `road_ds` [m].
+    Spacing(f64),
 }
 
 impl Road {
@@ -84,6 +86,7 @@ impl Road {
         match self {
             Road::Default => "default",
             Road::Kernel => "kernel",
+            Road::Spacing(_) => "spacing",
         }
     }
 }
@@ -119,9 +122,13 @@ fn params(layout: Layout, road: Road, dt: f64) -> Params {
         dt,
         ..Params::default()
     };
-    if road == Road::Kernel {
-        p.road_ds = 0.0025;
-        (p.m3, p.J) = kernel_mass(&p);
+    match road {
+        Road::Default => {}
+        Road::Kernel => {
+            p.road_ds = 0.0025;
+            (p.m3, p.J) = kernel_mass(&p);
+        }
+        Road::Spacing(ds) => p.road_ds = ds,
     }
     p
 }
@@ -369,6 +376,7 @@ fn record(
         "kind": kind,
         "layout": layout_name(layout),
         "road": road.name(),
+        "road_ds": params(layout, road, dt).road_ds,
         "road_mode": mode.name(),
         "dt": dt,
         "comm": comm,
@@ -608,7 +616,10 @@ fn parse_args() -> Result<Args, String> {
                 a.road = match val()?.as_str() {
                     "default" => Road::Default,
                     "kernel" => Road::Kernel,
-                    r => return Err(format!("road {r:?}: default or kernel")),
+                    r => match r.strip_prefix("spacing:").map(str::parse::<f64>) {
+                        Some(Ok(ds)) => Road::Spacing(ds),
+                        _ => return Err(format!("road {r:?}: default, kernel or spacing:DS")),
+                    },
                 }
             }
             "--road-mode" => {
@@ -631,7 +642,7 @@ fn main() {
         "profile" => profile(&a),
         _ => Err(
             "usage: hpis-bench run --fmu FILE --out FILE [--t 600] [--quick] | \
-                  hpis-bench profile [--layout S2] [--road default|kernel] \
+                  hpis-bench profile [--layout S2] [--road default|kernel|spacing:DS] \
                   [--road-mode shared|own] [--dt 0.005] [--t 600] [--fmu FILE [--comm 0.01]]"
                 .into(),
         ),
@@ -836,6 +847,54 @@ fn run(a: &Args) -> Result<(), String> {
                 *dt,
                 comm,
                 t,
+                r,
+            );
+            progress(&j);
+            runs.push(j);
+        }
+    }
+
+    // 4b. The road's resolution: S2 at the default dt on the default road at sample spacings
+    //     from 2.5 cm to 1 mm (the step integrals' cost must not grow with the knots a step
+    //     spans), native and the .fmu in both road modes, interleaved repetitions. 60 s keep
+    //     the 1 mm road (600 000 samples) within the shared sequences' bound.
+    eprintln!("[4b/7] S2 over the road's sample spacing");
+    let spacings = [0.025, 0.01, 0.005, 0.0025, 0.001];
+    let ts = t.min(60.0);
+    for &ds in &spacings {
+        let road = Road::Spacing(ds);
+        if let Err(e) = native_warm_road(Layout::S2, road, dt0, ts) {
+            eprintln!("  native shared road not prepared: {e}");
+        }
+        if let Err(e) = fmu_warm_road(&fmu, &refs, Layout::S2, road, dt0, ts) {
+            eprintln!("  .fmu shared road not prepared: {e}");
+        }
+    }
+    let mut acc: Vec<(f64, RoadMode, Pair)> = spacings
+        .iter()
+        .flat_map(|&ds| modes.map(|m| (ds, m, [no_reps(), no_reps()])))
+        .collect();
+    for _ in 0..headline_reps {
+        for (ds, mode, [nat, f]) in acc.iter_mut() {
+            let (road, mode) = (Road::Spacing(*ds), *mode);
+            add_rep(nat, native_once(Layout::S2, road, mode, dt0, ts));
+            add_rep(
+                f,
+                fmu_once(&fmu, &refs, Layout::S2, road, mode, dt0, 0.01, ts),
+            );
+        }
+    }
+    for (ds, mode, [nat, f]) in &acc {
+        for (kind, comm, r) in [("native", None, nat), ("fmu", Some(0.01), f)] {
+            let j = record(
+                "road_ds",
+                kind,
+                Layout::S2,
+                Road::Spacing(*ds),
+                *mode,
+                dt0,
+                comm,
+                ts,
                 r,
             );
             progress(&j);

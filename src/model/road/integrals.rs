@@ -173,7 +173,7 @@ impl InternalRoad {
 /// Sums over the knots `first..=last` of both wheels' piecewise-linear roads, from which the
 /// whole pieces between them integrate in closed form: every interior knot carries a full hat
 /// function, the two end knots half of one. They come from the profiles' block prefix sums
-/// (`sums`) in O(1 + n/32) per wheel, however many knots a step spans (the kernel road, 2.5 mm,
+/// (`sums`) in O(1 + n/64) per wheel, however many knots a step spans (the kernel road, 2.5 mm,
 /// has forty per 10 ms step).
 struct KnotSums {
     /// Per wheel: `sum z_m`, `sum m z_m`, `sum m^2 z_m` (`m` counts from `first`).

@@ -4,12 +4,12 @@
 //!
 //! Blocked rather than global: a prefix over 10⁶ samples of `j² z_j` reaches ~10¹⁶ σ, and the
 //! difference of two such values would keep few digits of a 40-knot sum. Within a block of
-//! [`SUB`] samples, indexed from the block's start, the weights stay below 2¹⁰, and moving a
+//! [`SUB`] samples, indexed from the block's start, the weights stay below 2¹², and moving a
 //! run's moments from the block's index to the run's loses at most `(SUB/n)²` to cancellation.
 
 /// Samples per block of prefix sums; the generation blocks (`cache::BLOCK`) are whole numbers
 /// of them.
-pub const SUB: u64 = 32;
+pub const SUB: u64 = 64;
 
 /// Inclusive prefix sums at local index `u` of a block (sample `b0 + u`):
 /// `[Σ z, Σ u z, Σ u² z, Σ z², Σ z_t z_(t+1)]`, the first four over `t = b0..=b0 + u`, the

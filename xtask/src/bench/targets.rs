@@ -12,6 +12,9 @@ pub const ABI_MIN: f64 = 0.95;
 pub const THREADS_MIN: f64 = 1.8;
 /// The .fmu at 1 ms communication steps over its own 10 ms rate (default road).
 pub const COMM_1MS_MIN: f64 = 0.8;
+/// The largest spread of the .fmu's shared-road rates over the road's sample spacings
+/// (fastest over slowest, minus one).
+pub const SPACING_SPREAD_MAX: f64 = 0.15;
 
 /// The targets' measured values (None: not measured).
 pub struct Targets {
@@ -37,6 +40,16 @@ pub struct Targets {
     /// Per layout on the default road: the .fmu's rate at 1 ms over its rate at 10 ms.
     pub comm_1ms: Vec<(String, Option<f64>)>,
     pub default_road_best: Option<Run>,
+    /// The .fmu's shared-road rates over the road's sample spacing: (spacing [m], rate) of
+    /// the slowest and of the fastest.
+    pub spacing_range: Option<((f64, f64), (f64, f64))>,
+}
+
+impl Targets {
+    /// Fastest over slowest minus one, of the rates over the road's spacing.
+    pub fn spacing_spread(&self) -> Option<f64> {
+        self.spacing_range.map(|((_, lo), (_, hi))| hi / lo - 1.0)
+    }
 }
 
 impl Targets {
@@ -57,6 +70,7 @@ impl Targets {
                 .comm_1ms
                 .iter()
                 .any(|(_, r)| r.is_none_or(|r| r < COMM_1MS_MIN))
+            || self.spacing_spread().is_none_or(|s| s > SPACING_SPREAD_MAX)
     }
 }
 
@@ -123,7 +137,20 @@ pub fn targets(res: &Results) -> Targets {
             (l.to_string(), at(0.001).zip(at(0.01)).map(|(a, b)| a / b))
         })
         .collect();
+    let spacing: Vec<(f64, f64)> = res
+        .rust
+        .iter()
+        .filter(|r| r.section == "road_ds" && r.kind == "fmu" && r.road_mode == "shared")
+        .filter_map(|r| r.road_ds.zip(r.rate()))
+        .collect();
+    let by_rate = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
+    let spacing_range = spacing
+        .iter()
+        .min_by(by_rate)
+        .copied()
+        .zip(spacing.iter().max_by(by_rate).copied());
     Targets {
+        spacing_range,
         comm_1ms,
         equal_accuracy: over(fmu_shared, false),
         equal_accuracy_own: over(fmu_own, false),

@@ -13,6 +13,7 @@ mod model_exchange;
 mod observations;
 mod reproducing;
 mod road_modes;
+mod road_spacing;
 mod side_by_side;
 mod targets;
 mod threads;
@@ -69,6 +70,7 @@ pub fn render(r: &Report) -> String {
         w.push_str(&format!("```text\n{}\n```\n", c.trim()));
     }
     model_exchange::write(&mut w, r);
+    road_spacing::write(&mut w, r);
     reproducing::write(&mut w, r);
     w
 }

@@ -5,7 +5,9 @@ use super::super::format::{
 };
 use super::super::kernel::Kernel;
 use super::super::results::{Results, Run, close};
-use super::super::targets::{ABI_MIN, COMM_1MS_MIN, EQUAL_ACCURACY_MIN, THREADS_MIN, Targets};
+use super::super::targets::{
+    ABI_MIN, COMM_1MS_MIN, EQUAL_ACCURACY_MIN, SPACING_SPREAD_MAX, THREADS_MIN, Targets,
+};
 use super::{Report, accuracy_pct, fill};
 use std::fmt::Write as _;
 
@@ -192,6 +194,29 @@ pub fn write(w: &mut String, r: &Report) {
             ],
         ));
     }
+    let spacing = |(ds, rate): (f64, f64)| format!("{} mm: {}", ds * 1e3, rate_s(Some(rate)));
+    w.push_str(&fill(
+        include_str!("../templates/targets_spacing.md"),
+        &[
+            ("max", format!("{:.0}", SPACING_SPREAD_MAX * 100.0)),
+            (
+                "measured",
+                match (tg.spacing_range, tg.spacing_spread()) {
+                    (Some((lo, hi)), Some(s)) => format!(
+                        "{:.1} % (slowest {}, fastest {})",
+                        s * 100.0,
+                        spacing(lo),
+                        spacing(hi)
+                    ),
+                    _ => "not measured".into(),
+                },
+            ),
+            (
+                "verdict",
+                status(tg.spacing_spread().map(|s| s <= SPACING_SPREAD_MAX)).into(),
+            ),
+        ],
+    ));
     if res.kernel.is_none() {
         w.push_str(include_str!("../templates/targets_no_kernel.md"));
     }
