@@ -94,7 +94,7 @@ impl InternalRoad {
             let first = pa as u64 + 1;
             // The last knot strictly before `pf1`.
             let mut last = pf1 as u64;
-            if last as f64 >= pf1 {
+            if last as i64 as f64 >= pf1 {
                 last = last.saturating_sub(1);
             }
             if last >= first {
@@ -111,8 +111,8 @@ impl InternalRoad {
                 let heights = |j: u64| [front.get(j), rear.get(j - lag)];
                 let (ja, jb) = (heights(first), heights(last));
                 let (ta, tb) = (
-                    (first as f64 - pf0) * inv_rate,
-                    (last as f64 - pf0) * inv_rate,
+                    (first as i64 as f64 - pf0) * inv_rate,
+                    (last as i64 as f64 - pf0) * inv_rate,
                 );
                 out.add_piece(0.0, ta, za, ja);
                 if last - first >= FEW_PIECES && front.has_sums() && rear.has_sums() {
@@ -125,13 +125,13 @@ impl InternalRoad {
                     // `InternalRoad::share`.)
                     let (mut t, mut z) = (ta, ja);
                     for j in first + 1..=last {
-                        let tj = (j as f64 - pf0) * inv_rate;
+                        let tj = (j as i64 as f64 - pf0) * inv_rate;
                         let zj = heights(j);
                         out.add_piece(t, tj, z, zj);
                         (t, z) = (tj, zj);
                     }
                 }
-                (pa, za) = (last as f64, jb);
+                (pa, za) = (last as i64 as f64, jb);
             }
         } else {
             loop {

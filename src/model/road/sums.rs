@@ -59,8 +59,9 @@ pub fn over_run(j: u64, n: u64, z: impl Fn(u64) -> f64, s: impl Fn(u64) -> Block
         let at_a = s(a);
         let lo = if a > b0 { s(a - 1) } else { [0.0; 5] };
         let (s0, s1, s2) = (hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
-        // From the block's local index u to m = u + d: exact, both are integers below 2^53.
-        let d = b0 as f64 - j as f64;
+        // From the block's local index u to m = u + d: exact, both are integers below 2^53
+        // (and signed: baseline x86-64 converts i64, not u64, in one instruction).
+        let d = (b0 as i64 - j as i64) as f64;
         out[0] += s0;
         out[1] += s1 + d * s0;
         out[2] += s2 + 2.0 * d * s1 + d * d * s0;
