@@ -345,6 +345,7 @@ impl Profile {
     /// Structural sanity after deserialization of untrusted bytes.
     pub fn is_consistent(&self) -> bool {
         self.ring.len().is_power_of_two()
+            && self.ring_sums.len() == self.ring.len()
             && self.ring.len() as u64 > BLOCK
             && self.generated.is_multiple_of(BLOCK)
             && self.sigma.is_finite()
