@@ -291,6 +291,17 @@ fn fmu_warm_road(
     Ok(())
 }
 
+/// Both shared roads of `road` up to `t_end` (the native model's and the .fmu's), untimed;
+/// a failure is reported and leaves the runs to generate their own.
+fn warm_roads(fmu: &Arc<Fmu>, refs: &Refs, road: Road, dt: f64, t_end: f64) {
+    if let Err(e) = native_warm_road(Layout::S2, road, dt, t_end) {
+        eprintln!("  native shared {} road not prepared: {e}", road.name());
+    }
+    if let Err(e) = fmu_warm_road(fmu, refs, Layout::S2, road, dt, t_end) {
+        eprintln!("  .fmu shared {} road not prepared: {e}", road.name());
+    }
+}
+
 // ------------------------------------------------------------------------------- records
 
 /// Best of the repetitions; the RMS values must agree bit for bit between them.
@@ -332,6 +343,41 @@ fn add_rep(acc: &mut Result<Timed, String>, r: Result<(f64, Rms), String>) {
             Err(e) => *acc = Err(e),
         }
     }
+}
+
+/// Native and .fmu runs of S2 for each case `(road, road mode, dt)`, in interleaved
+/// repetitions (machine noise hits all alike), recorded under `section`. A refused case keeps
+/// its first error.
+fn interleaved_s2(
+    fmu: &Arc<Fmu>,
+    refs: &Refs,
+    section: &str,
+    cases: &[(Road, RoadMode, f64)],
+    reps: usize,
+    t: f64,
+) -> Vec<Json> {
+    let mut acc: Vec<[Result<Timed, String>; 2]> =
+        cases.iter().map(|_| [no_reps(), no_reps()]).collect();
+    for _ in 0..reps {
+        for (&(road, mode, dt), [nat, f]) in cases.iter().zip(acc.iter_mut()) {
+            if nat.is_ok() {
+                add_rep(nat, native_once(Layout::S2, road, mode, dt, t));
+            }
+            if f.is_ok() {
+                let comm = comm_for(dt);
+                add_rep(f, fmu_once(fmu, refs, Layout::S2, road, mode, dt, comm, t));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (&(road, mode, dt), [nat, f]) in cases.iter().zip(&acc) {
+        for (kind, comm, r) in [("native", None, nat), ("fmu", Some(comm_for(dt)), f)] {
+            let j = record(section, kind, Layout::S2, road, mode, dt, comm, t, r);
+            progress(&j);
+            out.push(j);
+        }
+    }
+    out
 }
 
 /// The .fmu's communication step at internal step `dt`: 10 ms, or `dt` if larger (so that no
@@ -719,12 +765,7 @@ fn run(a: &Args) -> Result<(), String> {
     // Shared-road runs are warm runs, whatever the repetitions: both roads generated first,
     // untimed, in the native model's and in the .fmu's shared sequences (separate libraries).
     for road in roads {
-        if let Err(e) = native_warm_road(Layout::S2, road, Params::default().dt, t) {
-            eprintln!("  native shared {} road not prepared: {e}", road.name());
-        }
-        if let Err(e) = fmu_warm_road(&fmu, &refs, Layout::S2, road, Params::default().dt, t) {
-            eprintln!("  .fmu shared {} road not prepared: {e}", road.name());
-        }
+        warm_roads(&fmu, &refs, road, Params::default().dt, t);
     }
 
     // 1. Accuracy: the native model over the internal step dt (its finest is the reference).
@@ -801,58 +842,19 @@ fn run(a: &Args) -> Result<(), String> {
     let modes = [RoadMode::Shared, RoadMode::Own];
     // Shared runs are warm runs: the road was generated at the start (again here, untimed and
     // a no-op if it is still there, so that this holds whatever ran before).
-    if let Err(e) = native_warm_road(Layout::S2, Road::Kernel, dt0, t) {
-        eprintln!("  native shared road not prepared: {e}");
-    }
-    if let Err(e) = fmu_warm_road(&fmu, &refs, Layout::S2, Road::Kernel, dt0, t) {
-        eprintln!("  .fmu shared road not prepared: {e}");
-    }
-    // Per (dt, mode): the native and the .fmu accumulators.
-    type Pair = [Result<Timed, String>; 2];
-    let mut acc: Vec<(f64, RoadMode, Pair)> = mode_dts
+    warm_roads(&fmu, &refs, Road::Kernel, dt0, t);
+    let cases: Vec<(Road, RoadMode, f64)> = mode_dts
         .iter()
-        .flat_map(|&dt| modes.map(|m| (dt, m, [no_reps(), no_reps()])))
+        .flat_map(|&dt| modes.map(|m| (Road::Kernel, m, dt)))
         .collect();
-    for _ in 0..headline_reps {
-        for (dt, mode, [nat, f]) in acc.iter_mut() {
-            let (dt, mode) = (*dt, *mode);
-            if nat.is_ok() {
-                add_rep(nat, native_once(Layout::S2, Road::Kernel, mode, dt, t));
-            }
-            if f.is_ok() {
-                add_rep(
-                    f,
-                    fmu_once(
-                        &fmu,
-                        &refs,
-                        Layout::S2,
-                        Road::Kernel,
-                        mode,
-                        dt,
-                        comm_for(dt),
-                        t,
-                    ),
-                );
-            }
-        }
-    }
-    for (dt, mode, [nat, f]) in &acc {
-        for (kind, comm, r) in [("native", None, nat), ("fmu", Some(comm_for(*dt)), f)] {
-            let j = record(
-                "road_mode",
-                kind,
-                Layout::S2,
-                Road::Kernel,
-                *mode,
-                *dt,
-                comm,
-                t,
-                r,
-            );
-            progress(&j);
-            runs.push(j);
-        }
-    }
+    runs.extend(interleaved_s2(
+        &fmu,
+        &refs,
+        "road_mode",
+        &cases,
+        headline_reps,
+        t,
+    ));
 
     // 4b. The road's resolution: S2 at the default dt on the default road at sample spacings
     //     from 2.5 cm to 1 mm (the step integrals' cost must not grow with the knots a step
@@ -862,45 +864,20 @@ fn run(a: &Args) -> Result<(), String> {
     let spacings = [0.025, 0.01, 0.005, 0.0025, 0.001];
     let ts = t.min(60.0);
     for &ds in &spacings {
-        let road = Road::Spacing(ds);
-        if let Err(e) = native_warm_road(Layout::S2, road, dt0, ts) {
-            eprintln!("  native shared road not prepared: {e}");
-        }
-        if let Err(e) = fmu_warm_road(&fmu, &refs, Layout::S2, road, dt0, ts) {
-            eprintln!("  .fmu shared road not prepared: {e}");
-        }
+        warm_roads(&fmu, &refs, Road::Spacing(ds), dt0, ts);
     }
-    let mut acc: Vec<(f64, RoadMode, Pair)> = spacings
+    let cases: Vec<(Road, RoadMode, f64)> = spacings
         .iter()
-        .flat_map(|&ds| modes.map(|m| (ds, m, [no_reps(), no_reps()])))
+        .flat_map(|&ds| modes.map(|m| (Road::Spacing(ds), m, dt0)))
         .collect();
-    for _ in 0..headline_reps {
-        for (ds, mode, [nat, f]) in acc.iter_mut() {
-            let (road, mode) = (Road::Spacing(*ds), *mode);
-            add_rep(nat, native_once(Layout::S2, road, mode, dt0, ts));
-            add_rep(
-                f,
-                fmu_once(&fmu, &refs, Layout::S2, road, mode, dt0, 0.01, ts),
-            );
-        }
-    }
-    for (ds, mode, [nat, f]) in &acc {
-        for (kind, comm, r) in [("native", None, nat), ("fmu", Some(0.01), f)] {
-            let j = record(
-                "road_ds",
-                kind,
-                Layout::S2,
-                Road::Spacing(*ds),
-                *mode,
-                dt0,
-                comm,
-                ts,
-                r,
-            );
-            progress(&j);
-            runs.push(j);
-        }
-    }
+    runs.extend(interleaved_s2(
+        &fmu,
+        &refs,
+        "road_ds",
+        &cases,
+        headline_reps,
+        ts,
+    ));
 
     // 5. Duration: S2 on the default road, default dt; native and .fmu (10 ms).
     eprintln!("[5/7] cost over the simulated duration");
