@@ -3,6 +3,8 @@
 
 /// Cells of the power table over the gas volume ratios a strut sees between its stops.
 const CELLS: usize = 256;
+// `PowNegR::eval` indexes the tables with a `u8`.
+const _: () = assert!(CELLS == 256);
 const W_LO: f64 = 0.75;
 const W_HI: f64 = 1.25;
 
@@ -39,7 +41,9 @@ impl PowNegR {
     #[inline(always)]
     pub fn eval(&self, w: f64) -> f64 {
         if (W_LO..W_HI).contains(&w) {
-            let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as usize;
+            // Exact and in [0, 256): `as u8` is the same truncation as `as usize`, without
+            // its saturation code or a bounds check on the tables.
+            let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as u8 as usize;
             let d = w * self.inv_centre[i] - 1.0;
             let c = &self.taylor;
             let d2 = d * d;
