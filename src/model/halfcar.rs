@@ -6,7 +6,7 @@
 //! branch forces `u = [u1, u2]`.
 
 use super::road::RoadSample;
-use super::strut::{NearSingular, PowNegR, Strut, orifice_cp};
+use super::strut::{NearSingular, PowNegR, Strut, orifice_cp, table_from};
 use super::types::{Layout, Params, StrutModel};
 use nalgebra::{Matrix2x4, Matrix4, SMatrix, Vector4};
 
@@ -82,6 +82,7 @@ impl Vehicle {
             pow: PowNegR::new(p.r),
             cp,
             ratio_min: p.gas_volume_min,
+            table_from: table_from(p.gas_volume_min, false),
             x_jounce: p.x_jounce,
             x_rebound: p.x_rebound,
             k_stop: p.k_stop,

@@ -41,17 +41,33 @@ impl PowNegR {
     #[inline(always)]
     pub fn eval(&self, w: f64) -> f64 {
         if (W_LO..W_HI).contains(&w) {
-            // Exact and in [0, 256): `as u8` is the same truncation as `as usize`, without
-            // its saturation code or a bounds check on the tables.
-            let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as u8 as usize;
-            let d = w * self.inv_centre[i] - 1.0;
-            let c = &self.taylor;
-            let d2 = d * d;
-            let q = (c[0] + c[1] * d) + d2 * ((c[2] + c[3] * d) + d2 * (c[4] + c[5] * d));
-            self.centre_pow[i] * q
+            self.table(w)
         } else {
             (-self.r * w.ln()).exp()
         }
+    }
+
+    /// The table's branch of `eval`, for `w` in `[W_LO, W_HI)` only.
+    #[inline(always)]
+    fn table(&self, w: f64) -> f64 {
+        // Exact and in [0, 256): `as u8` is the same truncation as `as usize`, without its
+        // saturation code or a bounds check on the tables.
+        let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as u8 as usize;
+        let d = w * self.inv_centre[i] - 1.0;
+        let c = &self.taylor;
+        let d2 = d * d;
+        let q = (c[0] + c[1] * d) + d2 * ((c[2] + c[3] * d) + d2 * (c[4] + c[5] * d));
+        self.centre_pow[i] * q
+    }
+}
+
+/// The smallest volume ratio `Strut::gas_force` takes the table for, without the other checks:
+/// at or above it the strut is nonlinear, the ratio allowed and not NaN.
+pub fn table_from(ratio_min: f64, linear: bool) -> f64 {
+    if linear {
+        f64::INFINITY
+    } else {
+        W_LO.max(ratio_min)
     }
 }
 
@@ -81,6 +97,8 @@ pub struct Strut {
     pub linear: Option<Tangent>,
     /// Smallest gas volume ratio the gas law may be evaluated at.
     pub ratio_min: f64,
+    /// `table_from(ratio_min, linear.is_some())`: the fast path's one test (keep it in step).
+    pub table_from: f64,
     pub x_jounce: f64,
     pub x_rebound: f64,
     pub k_stop: f64,
@@ -103,10 +121,14 @@ impl Strut {
     /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law.
     #[inline(always)]
     pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
+        let w = self.volume_ratio(x);
+        // Nearly every call: one range test instead of the linear, NaN and ratio tests.
+        if w >= self.table_from && w < W_HI {
+            return Ok(self.f0 * self.pow.table(w));
+        }
         if let Some(t) = &self.linear {
             return Ok(t.force + t.k * (x - t.x));
         }
-        let w = self.volume_ratio(x);
         if w.is_nan() || w < self.ratio_min {
             return Err(NearSingular { ratio: w });
         }
@@ -121,6 +143,7 @@ impl Strut {
         Ok(Strut {
             cp: c0,
             linear: Some(Tangent { x, force, k }),
+            table_from: table_from(self.ratio_min, true),
             ..*self
         })
     }
@@ -189,6 +212,7 @@ mod tests {
             pow: PowNegR::new(1.2),
             cp: 5000.0,
             ratio_min: 0.1,
+            table_from: table_from(0.1, false),
             x_jounce: 0.12,
             x_rebound: -0.10,
             k_stop: 5e6,
@@ -281,6 +305,26 @@ mod tests {
         assert!(s.gas_force(2.0 * x_star).is_err());
         assert!(s.gas_force(f64::NAN).is_err());
         assert!(s.gas_force(0.85 * x_star).is_ok());
+    }
+
+    #[test]
+    fn the_fast_path_keeps_the_refusals_and_the_linear_strut() {
+        // A margin above the table's lowest ratio is still refused there.
+        let s = Strut {
+            ratio_min: 0.9,
+            table_from: table_from(0.9, false),
+            ..table1()
+        };
+        let x_at = |w: f64| (1.0 - w) / s.kappa_h;
+        assert!(s.gas_force(x_at(0.85)).is_err());
+        assert_eq!(s.gas_force(x_at(0.95)), table1().gas_force(x_at(0.95)));
+        // A linear strut is its tangent inside the table's range too.
+        let l = table1().linearised(0.0, 2500.0).unwrap();
+        let x = x_at(1.1);
+        assert_eq!(
+            l.gas_force(x).unwrap(),
+            l.gas_force(0.0).unwrap() + s.gas_stiffness(0.0) * x
+        );
     }
 
     #[test]
