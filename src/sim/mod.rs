@@ -64,16 +64,24 @@ struct StepEnd<'a> {
     contact: usize,
 }
 
-/// The indices' road coupling (`Vehicle::road_coupling`) for each contact state.
-type Couplings = [[[f64; 2]; 6]; 4];
+/// The indices' road coupling (`Vehicle::road_coupling`) for each contact state, and which
+/// wheels each involves (bit 0 front, bit 1 rear), so that a step tests no coefficient.
+#[derive(Clone, Debug, PartialEq)]
+struct Couplings {
+    c: [[[f64; 2]; 6]; 4],
+    wheels: [[u8; 6]; 4],
+}
 
 fn couplings(veh: &Vehicle) -> Couplings {
-    std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]))
+    let c: [[[f64; 2]; 6]; 4] =
+        std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]));
+    let wheels = c.map(|ck| ck.map(|[c0, c1]| (c0 != 0.0) as u8 | ((c1 != 0.0) as u8) << 1));
+    Couplings { c, wheels }
 }
 
 /// Whether some index, in some contact state, follows both wheels' roads directly.
 fn couples_both(c: &Couplings) -> bool {
-    c.iter().flatten().any(|[c0, c1]| *c0 != 0.0 && *c1 != 0.0)
+    c.wheels.iter().flatten().any(|w| *w == 3)
 }
 
 impl RunningRms {
@@ -93,23 +101,43 @@ impl RunningRms {
             let late = road.i[v][1] * inv_h;
             [road.i[v][0] - late, late]
         });
-        let same_contact = a.contact == b.contact;
-        let coupling = &couplings[a.contact];
+        let coupling = &couplings.c[a.contact];
+        // A tyre that lost or found the road inside the step (the coupling changed): the
+        // trapezoid of y^2, as for an index with no road coupling.
+        let wheels = if a.contact == b.contact {
+            couplings.wheels[a.contact]
+        } else {
+            [0; 6]
+        };
         for j in 0..6 {
             let [c0, c1] = coupling[j];
-            let acc = if same_contact && (c0 != 0.0 || c1 != 0.0) {
-                let sa = a.y[j] - (c0 * za[0] + c1 * za[1]);
-                let sb = b.y[j] - (c0 * zb[0] + c1 * zb[1]);
-                let cross = c0 * (sa * w[0][0] + sb * w[0][1]) + c1 * (sa * w[1][0] + sb * w[1][1]);
-                0.5 * h * (sa * sa + sb * sb)
-                    + 2.0 * cross
-                    + c0 * c0 * road.q[0]
-                    + c1 * c1 * road.q[1]
-                    + 2.0 * c0 * c1 * road.q[2]
-            } else {
-                // No road coupling, or a tyre that lost or found the road inside the step
-                // (the coupling changed): the trapezoid of y^2.
-                0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j])
+            let acc = match wheels[j] {
+                0 => 0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j]),
+                // One wheel: the general formula without its terms in the other wheel's zero
+                // coefficient (they add only zeros).
+                1 => {
+                    let sa = a.y[j] - c0 * za[0];
+                    let sb = b.y[j] - c0 * zb[0];
+                    let cross = c0 * (sa * w[0][0] + sb * w[0][1]);
+                    0.5 * h * (sa * sa + sb * sb) + 2.0 * cross + c0 * c0 * road.q[0]
+                }
+                2 => {
+                    let sa = a.y[j] - c1 * za[1];
+                    let sb = b.y[j] - c1 * zb[1];
+                    let cross = c1 * (sa * w[1][0] + sb * w[1][1]);
+                    0.5 * h * (sa * sa + sb * sb) + 2.0 * cross + c1 * c1 * road.q[1]
+                }
+                _ => {
+                    let sa = a.y[j] - (c0 * za[0] + c1 * za[1]);
+                    let sb = b.y[j] - (c0 * zb[0] + c1 * zb[1]);
+                    let cross =
+                        c0 * (sa * w[0][0] + sb * w[0][1]) + c1 * (sa * w[1][0] + sb * w[1][1]);
+                    0.5 * h * (sa * sa + sb * sb)
+                        + 2.0 * cross
+                        + c0 * c0 * road.q[0]
+                        + c1 * c1 * road.q[1]
+                        + 2.0 * c0 * c1 * road.q[2]
+                }
             };
             self.sum_sq[j] += acc;
         }
