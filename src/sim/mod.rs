@@ -670,6 +670,7 @@ impl Simulation {
     }
 
     /// Counts stop engagements and lift-offs at a step boundary.
+    #[inline(always)]
     fn watch(&mut self, f: &Forces, on_event: &mut dyn FnMut(Event)) {
         let veh = &self.derived.veh;
         for i in 0..2 {
