@@ -199,17 +199,13 @@ impl Vehicle {
         let (a, b) = (self.a, self.b);
         let x = [-y[0] + a * y[1] + y[2], -y[0] - b * y[1] + y[3]];
         let v = [-y[4] + a * y[5] + y[6], -y[4] - b * y[5] + y[7]];
+        let gas = self.gas_forces(x)?;
         let mut f_strut = [0.0; 2];
         let mut f_isd = [0.0; 2];
         let mut tyre = [0.0; 2];
         for i in 0..2 {
             let s = &self.strut[i];
-            let gas = s.gas_force(x[i]).map_err(|NearSingular { ratio }| Fault {
-                corner: i,
-                x: x[i],
-                ratio,
-            })?;
-            let mut f = gas + s.orifice_force(v[i]) + s.stop_force(x[i], v[i]);
+            let mut f = gas[i] + s.orifice_force(v[i]) + s.stop_force(x[i], v[i]);
             if L == S1 {
                 f += self.damping[i] * v[i];
             } else if L == S2 {
@@ -266,6 +262,29 @@ impl Vehicle {
             tyre,
             qdd,
         })
+    }
+
+    /// Both struts' gas forces: in the common case both from the table in one branch (side
+    /// by side, so the two evaluations can share instructions), else each by `gas_force`,
+    /// the front strut's refusal first.
+    #[inline(always)]
+    fn gas_forces(&self, x: [f64; 2]) -> Result<[f64; 2], Fault> {
+        let [s0, s1] = &self.strut;
+        let w = [s0.volume_ratio(x[0]), s1.volume_ratio(x[1])];
+        if s0.takes_table(w[0]) & s1.takes_table(w[1]) {
+            return Ok([s0.f0 * s0.pow.table(w[0]), s1.f0 * s1.pow.table(w[1])]);
+        }
+        let mut gas = [0.0; 2];
+        for i in 0..2 {
+            gas[i] = self.strut[i]
+                .gas_force(x[i])
+                .map_err(|NearSingular { ratio }| Fault {
+                    corner: i,
+                    x: x[i],
+                    ratio,
+                })?;
+        }
+        Ok(gas)
     }
 
     /// `eval` for this vehicle's layout.

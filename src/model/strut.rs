@@ -49,7 +49,7 @@ impl PowNegR {
 
     /// The table's branch of `eval`, for `w` in `[W_LO, W_HI)` only.
     #[inline(always)]
-    fn table(&self, w: f64) -> f64 {
+    pub(crate) fn table(&self, w: f64) -> f64 {
         // Exact and in [0, 256): `as u8` is the same truncation as `as usize`, without its
         // saturation code or a bounds check on the tables.
         let i = ((w - W_LO) * (CELLS as f64 / (W_HI - W_LO))) as u8 as usize;
@@ -118,12 +118,18 @@ impl Strut {
         1.0 - self.kappa_h * x
     }
 
-    /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law.
+    /// Whether `gas_force` at volume ratio `w` is `f0 * pow.table(w)`: one range test
+    /// instead of the linear, NaN and ratio tests, true in nearly every call.
     #[inline(always)]
+    pub fn takes_table(&self, w: f64) -> bool {
+        w >= self.table_from && w < W_HI
+    }
+
+    /// `F_gas(x) = A1*P0*(1 - kappa*x/H0)^(-r)`, the full power law. (Not forced inline: the
+    /// step takes `takes_table`'s branch, and this is its rare other path.)
     pub fn gas_force(&self, x: f64) -> Result<f64, NearSingular> {
         let w = self.volume_ratio(x);
-        // Nearly every call: one range test instead of the linear, NaN and ratio tests.
-        if w >= self.table_from && w < W_HI {
+        if self.takes_table(w) {
             return Ok(self.f0 * self.pow.table(w));
         }
         if let Some(t) = &self.linear {
