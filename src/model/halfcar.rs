@@ -200,12 +200,13 @@ impl Vehicle {
         let x = [-y[0] + a * y[1] + y[2], -y[0] - b * y[1] + y[3]];
         let v = [-y[4] + a * y[5] + y[6], -y[4] - b * y[5] + y[7]];
         let gas = self.gas_forces(x)?;
+        let orifice = self.orifice_forces(v);
         let mut f_strut = [0.0; 2];
         let mut f_isd = [0.0; 2];
         let mut tyre = [0.0; 2];
         for i in 0..2 {
             let s = &self.strut[i];
-            let mut f = gas[i] + s.orifice_force(v[i]) + s.stop_force(x[i], v[i]);
+            let mut f = gas[i] + orifice[i] + s.stop_force(x[i], v[i]);
             if L == S1 {
                 f += self.damping[i] * v[i];
             } else if L == S2 {
@@ -285,6 +286,19 @@ impl Vehicle {
                 })?;
         }
         Ok(gas)
+    }
+
+    /// Both struts' orifice forces, side by side in the common case (both nonlinear: the
+    /// square roots of both in one instruction) for the same values as `orifice_force`.
+    #[inline(always)]
+    fn orifice_forces(&self, v: [f64; 2]) -> [f64; 2] {
+        let [s0, s1] = &self.strut;
+        if s0.linear.is_some() || s1.linear.is_some() {
+            return [s0.orifice_force(v[0]), s1.orifice_force(v[1])];
+        }
+        let r = v.map(|v| v.abs().sqrt());
+        let r = [r[0] * r[0].sqrt(), r[1] * r[1].sqrt()];
+        [s0.cp * v[0] * r[0], s1.cp * v[1] * r[1]]
     }
 
     /// `eval` for this vehicle's layout.
