@@ -85,7 +85,7 @@ fn couples_both(c: &Couplings) -> bool {
 }
 
 impl RunningRms {
-    #[inline]
+    #[inline(always)]
     fn add_step(
         &mut self,
         a: &StepEnd,
