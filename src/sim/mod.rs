@@ -487,7 +487,18 @@ impl Simulation {
             self.commit(ahead.step, grid_next);
             self.t_out = None;
         }
-        while t_end - self.t > eps {
+        let more = |t: f64| t_end - t > eps;
+        if !more(self.t) {
+            return Ok(());
+        }
+        // The right-hand side at the step's start stays a local through the loop (moved in and
+        // out of `self.now` once per call, not twice per step); on an error `self.now` stays
+        // empty and is evaluated again from the state.
+        let mut now = match self.now.take() {
+            Some(now) => now,
+            None => self.eval_now::<L>()?,
+        };
+        loop {
             let grid_next = self.t_start + (self.k + 1) as f64 * dt;
             let mut t_next = if grid_next <= t_end + eps {
                 grid_next
@@ -498,10 +509,6 @@ impl Simulation {
             if crosses_settle && t_next > t_settle + eps {
                 t_next = t_settle;
             }
-            let now = match self.now.take() {
-                Some(now) => now,
-                None => self.eval_now::<L>()?,
-            };
             self.watch(&now.forces, on_event);
             if dense && !crosses_settle && t_next < grid_next - eps {
                 // The caller stops inside this step: take it whole, and serve `t_end` from it.
@@ -512,8 +519,18 @@ impl Simulation {
                 return Ok(());
             }
             let step = self.take_step::<L>(t_next, &now, t_settle, eps)?;
-            self.commit(step, grid_next);
+            self.y = step.y;
+            self.t = step.t1;
+            if step.t1 == grid_next {
+                self.k += 1;
+            }
+            self.rms = step.rms;
+            now = step.end;
+            if !more(self.t) {
+                break;
+            }
         }
+        self.now = Some(now);
         Ok(())
     }
 
