@@ -64,20 +64,28 @@ struct StepEnd<'a> {
     contact: usize,
 }
 
-/// The indices' road coupling (`Vehicle::road_coupling`) for each contact state.
-type Couplings = [[[f64; 2]; 6]; 4];
+/// The indices' road coupling (`Vehicle::road_coupling`) for each contact state, and which
+/// wheels each involves (bit 0 front, bit 1 rear), so that a step tests no coefficient.
+#[derive(Clone, Debug, PartialEq)]
+struct Couplings {
+    c: [[[f64; 2]; 6]; 4],
+    wheels: [[u8; 6]; 4],
+}
 
 fn couplings(veh: &Vehicle) -> Couplings {
-    std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]))
+    let c: [[[f64; 2]; 6]; 4] =
+        std::array::from_fn(|k| veh.road_coupling([k & 1 != 0, k & 2 != 0]));
+    let wheels = c.map(|ck| ck.map(|[c0, c1]| (c0 != 0.0) as u8 | ((c1 != 0.0) as u8) << 1));
+    Couplings { c, wheels }
 }
 
 /// Whether some index, in some contact state, follows both wheels' roads directly.
 fn couples_both(c: &Couplings) -> bool {
-    c.iter().flatten().any(|[c0, c1]| *c0 != 0.0 && *c1 != 0.0)
+    c.wheels.iter().flatten().any(|w| *w == 3)
 }
 
 impl RunningRms {
-    #[inline]
+    #[inline(always)]
     fn add_step(
         &mut self,
         a: &StepEnd,
@@ -93,23 +101,43 @@ impl RunningRms {
             let late = road.i[v][1] * inv_h;
             [road.i[v][0] - late, late]
         });
-        let same_contact = a.contact == b.contact;
-        let coupling = &couplings[a.contact];
+        let coupling = &couplings.c[a.contact];
+        // A tyre that lost or found the road inside the step (the coupling changed): the
+        // trapezoid of y^2, as for an index with no road coupling.
+        let wheels = if a.contact == b.contact {
+            couplings.wheels[a.contact]
+        } else {
+            [0; 6]
+        };
         for j in 0..6 {
             let [c0, c1] = coupling[j];
-            let acc = if same_contact && (c0 != 0.0 || c1 != 0.0) {
-                let sa = a.y[j] - (c0 * za[0] + c1 * za[1]);
-                let sb = b.y[j] - (c0 * zb[0] + c1 * zb[1]);
-                let cross = c0 * (sa * w[0][0] + sb * w[0][1]) + c1 * (sa * w[1][0] + sb * w[1][1]);
-                0.5 * h * (sa * sa + sb * sb)
-                    + 2.0 * cross
-                    + c0 * c0 * road.q[0]
-                    + c1 * c1 * road.q[1]
-                    + 2.0 * c0 * c1 * road.q[2]
-            } else {
-                // No road coupling, or a tyre that lost or found the road inside the step
-                // (the coupling changed): the trapezoid of y^2.
-                0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j])
+            let acc = match wheels[j] {
+                0 => 0.5 * h * (a.y[j] * a.y[j] + b.y[j] * b.y[j]),
+                // One wheel: the general formula without its terms in the other wheel's zero
+                // coefficient (they add only zeros).
+                1 => {
+                    let sa = a.y[j] - c0 * za[0];
+                    let sb = b.y[j] - c0 * zb[0];
+                    let cross = c0 * (sa * w[0][0] + sb * w[0][1]);
+                    0.5 * h * (sa * sa + sb * sb) + 2.0 * cross + c0 * c0 * road.q[0]
+                }
+                2 => {
+                    let sa = a.y[j] - c1 * za[1];
+                    let sb = b.y[j] - c1 * zb[1];
+                    let cross = c1 * (sa * w[1][0] + sb * w[1][1]);
+                    0.5 * h * (sa * sa + sb * sb) + 2.0 * cross + c1 * c1 * road.q[1]
+                }
+                _ => {
+                    let sa = a.y[j] - (c0 * za[0] + c1 * za[1]);
+                    let sb = b.y[j] - (c0 * zb[0] + c1 * zb[1]);
+                    let cross =
+                        c0 * (sa * w[0][0] + sb * w[0][1]) + c1 * (sa * w[1][0] + sb * w[1][1]);
+                    0.5 * h * (sa * sa + sb * sb)
+                        + 2.0 * cross
+                        + c0 * c0 * road.q[0]
+                        + c1 * c1 * road.q[1]
+                        + 2.0 * c0 * c1 * road.q[2]
+                }
             };
             self.sum_sq[j] += acc;
         }
@@ -459,7 +487,18 @@ impl Simulation {
             self.commit(ahead.step, grid_next);
             self.t_out = None;
         }
-        while t_end - self.t > eps {
+        let more = |t: f64| t_end - t > eps;
+        if !more(self.t) {
+            return Ok(());
+        }
+        // The right-hand side at the step's start stays a local through the loop (moved in and
+        // out of `self.now` once per call, not twice per step); on an error `self.now` stays
+        // empty and is evaluated again from the state.
+        let mut now = match self.now.take() {
+            Some(now) => now,
+            None => self.eval_now::<L>()?,
+        };
+        loop {
             let grid_next = self.t_start + (self.k + 1) as f64 * dt;
             let mut t_next = if grid_next <= t_end + eps {
                 grid_next
@@ -470,10 +509,6 @@ impl Simulation {
             if crosses_settle && t_next > t_settle + eps {
                 t_next = t_settle;
             }
-            let now = match self.now.take() {
-                Some(now) => now,
-                None => self.eval_now::<L>()?,
-            };
             self.watch(&now.forces, on_event);
             if dense && !crosses_settle && t_next < grid_next - eps {
                 // The caller stops inside this step: take it whole, and serve `t_end` from it.
@@ -484,8 +519,18 @@ impl Simulation {
                 return Ok(());
             }
             let step = self.take_step::<L>(t_next, &now, t_settle, eps)?;
-            self.commit(step, grid_next);
+            self.y = step.y;
+            self.t = step.t1;
+            if step.t1 == grid_next {
+                self.k += 1;
+            }
+            self.rms = step.rms;
+            now = step.end;
+            if !more(self.t) {
+                break;
+            }
         }
+        self.now = Some(now);
         Ok(())
     }
 
@@ -642,6 +687,7 @@ impl Simulation {
     }
 
     /// Counts stop engagements and lift-offs at a step boundary.
+    #[inline(always)]
     fn watch(&mut self, f: &Forces, on_event: &mut dyn FnMut(Event)) {
         let veh = &self.derived.veh;
         for i in 0..2 {
