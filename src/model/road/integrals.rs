@@ -2,7 +2,7 @@
 //! on each piece between knots, or closed-form sums over the knots when a step spans many.
 
 use super::internal::InternalRoad;
-use super::profile::{Profile, Window};
+use super::profile::{Profile, Window, floor_index};
 use crate::model::types::RearTrack;
 
 /// heights `z_w` under the front (0) and rear (1) wheel.
@@ -87,13 +87,13 @@ impl InternalRoad {
             // Both wheels' knots at whole front positions: the partial pieces at the ends by
             // Simpson, the whole pieces between by their knot sums (`KnotSums`).
             let delay = self.delay as u64;
-            self.front.ensure(pf1 as u64 + 1);
+            self.front.ensure(floor_index(pf1) + 1);
             if let Some(r) = self.rear.as_mut() {
-                r.ensure(pf1 as u64 + 1);
+                r.ensure(floor_index(pf1) + 1);
             }
-            let first = pa as u64 + 1;
+            let first = floor_index(pa) + 1;
             // The last knot strictly before `pf1`.
-            let mut last = pf1 as u64;
+            let mut last = floor_index(pf1);
             if last as i64 as f64 >= pf1 {
                 last = last.saturating_sub(1);
             }
@@ -135,8 +135,8 @@ impl InternalRoad {
             }
         } else {
             loop {
-                let next_front = (pa as u64 + 1) as f64;
-                let mut next_rear = ((pa - shift) as u64 + 1) as f64 + shift;
+                let next_front = (floor_index(pa) + 1) as i64 as f64;
+                let mut next_rear = (floor_index(pa - shift) + 1) as i64 as f64 + shift;
                 // On a rear knot, rounding can give back `pa` itself: the knot after it is due.
                 if next_rear <= pa {
                     next_rear += 1.0;

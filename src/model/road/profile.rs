@@ -140,6 +140,14 @@ fn generate_block(
     });
 }
 
+/// `floor(p)` as an index, for `p >= 0` (0 below): truncation is floor there, and through
+/// `i64` two instructions (floor is a libm call and `f64 as u64` a branchy sequence on
+/// baseline x86-64).
+#[inline(always)]
+pub(super) fn floor_index(p: f64) -> u64 {
+    (p as i64).max(0) as u64
+}
+
 /// The end of the block that holds sample `i`.
 #[inline(always)]
 fn block_end(i: u64) -> u64 {
@@ -327,9 +335,7 @@ impl Profile {
     #[inline]
     pub fn at(&mut self, p: f64) -> (f64, f64) {
         debug_assert!(p >= 0.0, "road position {p}");
-        // Truncation is floor for p >= 0, and a single instruction (floor is a libm call on
-        // baseline x86-64).
-        let i = p as u64;
+        let i = floor_index(p);
         let frac = p - i as f64;
         self.ensure(i + 1);
         debug_assert!(
