@@ -447,6 +447,16 @@ impl Simulation {
                     .into(),
             });
         }
+        // The caller's time moving on inside the step computed ahead (a master communicating
+        // more often than dt): nothing to compute. Here, not in `advance_grid`, where the
+        // set-up of its step loop came first.
+        if self.t_out.is_some() {
+            let grid_next = self.t_start + (self.k + 1) as f64 * self.params.dt;
+            if t_end < grid_next - 1e-12 * (1.0 + t_end.abs()) {
+                self.t_out = Some(t_end);
+                return Ok(());
+            }
+        }
         match self.params.layout {
             Layout::S0 => self.advance_layout::<S0>(t_end, on_event),
             Layout::S1 => self.advance_layout::<S1>(t_end, on_event),
