@@ -490,11 +490,22 @@ impl Simulation {
                 self.t_out = Some(t_end);
                 return Ok(());
             }
-            let ahead = match self.ahead.take() {
-                Some(a) => a,
-                None => self.compute_ahead::<L>()?,
-            };
-            self.commit(ahead.step, grid_next);
+            if self.ahead.is_none() {
+                self.ahead = Some(self.compute_ahead::<L>()?);
+            }
+            // Committed from where it lies (a step ahead is some 600 bytes: moving it out
+            // first was a good part of what a step inside a communication interval cost).
+            if let Some(a) = &self.ahead {
+                let s = &a.step;
+                self.y = s.y;
+                self.t = s.t1;
+                if s.t1 == grid_next {
+                    self.k += 1;
+                }
+                self.rms = s.rms.clone();
+                self.now = Some(s.end.clone());
+            }
+            self.ahead = None;
             self.t_out = None;
         }
         let more = |t: f64| t_end - t > eps;
@@ -627,16 +638,6 @@ impl Simulation {
             integrals,
             h,
         );
-    }
-
-    fn commit(&mut self, s: Stepped, grid_next: f64) {
-        self.y = s.y;
-        self.t = s.t1;
-        if s.t1 == grid_next {
-            self.k += 1;
-        }
-        self.rms = s.rms;
-        self.now = Some(s.end);
     }
 
     /// The step ahead again, from the state (after a restore, or a change of parameters).
