@@ -1,4 +1,5 @@
-//! fmi2DoStep does no heap allocation in steady state.
+//! fmi2DoStep does no heap allocation in steady state, nor do fmi2SetReal and
+//! fmi2SetRealInputDerivatives on the inputs a master sets before each step.
 //!
 //! A counting `#[global_allocator]` (it covers the FMU's Rust code: the test binary links the
 //! crate) counts the allocations made on this thread while armed; the exported fmi2* functions
@@ -254,4 +255,64 @@ fn do_step_does_not_allocate_when_steps_split_the_internal_step() {
             stop: None,
         },
     ]);
+}
+
+#[test]
+fn a_master_passing_the_road_on_does_not_allocate() {
+    // The external road at 1 ms against dt = 5 ms: before each step the inputs and their
+    // slopes are set (fmi2SetReal, fmi2SetRealInputDerivatives), and each step is split.
+    let mut failures = Vec::new();
+    for layout in [1, 2, 3] {
+        let fmu = HPIS.instance("no_alloc");
+        assert_eq!(fmu.set_integer(&[vr::LAYOUT], &[layout]), Status::Ok);
+        assert_eq!(fmu.set_integer(&[vr::ROAD_SOURCE], &[2]), Status::Ok);
+        assert_eq!(fmu.setup(0.0, None), Status::Ok);
+        assert_eq!(fmu.enter(), Status::Ok);
+        assert_eq!(fmu.exit(), Status::Ok);
+        let zr = [vr::ZR_FRONT, vr::ZR_REAR];
+        let road = |t: f64| {
+            let w = 2.0 * std::f64::consts::PI * 1.3;
+            (
+                [0.01 * (w * t).sin(), 0.01 * (w * (t - 0.36)).sin()],
+                [0.01 * w * (w * t).cos(), 0.01 * w * (w * (t - 0.36)).cos()],
+            )
+        };
+        let h = 0.001;
+        let mut step = |k: usize| {
+            let t = k as f64 * h;
+            let (z, dz) = road(t);
+            [
+                fmu.set_real(&zr, &z),
+                fmu.set_real_input_derivatives(&zr, &[1, 1], &dz),
+                fmu.step(t, (k + 1) as f64 * h - t),
+            ]
+        };
+        // Past t_settle (3 s), then 500 steps counted.
+        let warm: Vec<[Status; 3]> = (0..3000).map(&mut step).collect();
+        assert!(
+            warm.iter().flatten().all(|s| *s == Status::Ok),
+            "{:?}",
+            fmu.take_log()
+        );
+        let mut statuses = Vec::with_capacity(500);
+        let (n, bytes, traces) = allocations_in(|| {
+            for k in 3000..3500 {
+                statuses.push(step(k));
+            }
+        });
+        assert!(
+            statuses.iter().flatten().all(|s| *s == Status::Ok),
+            "{:?}",
+            fmu.take_log()
+        );
+        assert!(rms(&fmu).iter().all(|r| r.is_finite() && *r > 0.0));
+        if n > 0 {
+            failures.push(format!(
+                "layout {layout}: {n} allocations ({bytes} bytes) in 500 steps with their inputs; \
+                 the first ones:\n{}",
+                traces.join("\n")
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }

@@ -554,17 +554,22 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(function, allowed::SET) {
             return s;
         }
-        let mut vars = Vec::with_capacity(vrs.len());
-        for (vr, x) in vrs.iter().zip(values) {
+        // All are checked before any is written. The checked variables of the usual few
+        // values stay on the stack: a master sets inputs before every step.
+        const FEW: usize = 16;
+        let mut few: [Option<&'static VarInfo>; FEW] = [None; FEW];
+        let mut many = Vec::new();
+        for (k, (vr, x)) in vrs.iter().zip(values).enumerate() {
             let checked = Self::variable(ty, *vr)
                 .and_then(|v| self.settable(v).and(valid(v, *x)).map(|()| v));
             match checked {
-                Ok(v) => vars.push(v),
+                Ok(v) if vrs.len() <= FEW => few[k] = Some(v),
+                Ok(v) => many.push(v),
                 Err(e) => return self.error(function, &e),
             }
         }
         let phase = self.phase();
-        for (v, x) in vars.iter().zip(values) {
+        for (v, x) in few.iter().flatten().chain(&many).zip(values) {
             if let Err(e) = write(&mut self.model, v.vr, *x, phase) {
                 return self.error(function, &format!("{} = {x} refused: {e}", v.name));
             }

@@ -108,17 +108,21 @@ impl VarInfo {
                 self.name
             ));
         }
-        let (n, lo, hi) = (num(v), num(min), num(max));
+        // The numbers are formatted only for a refusal: a master sets inputs every step.
         if positive && v <= 0.0 {
             return Err(format!(
-                "{} = {n} refused: the value must be > 0",
-                self.name
+                "{} = {} refused: the value must be > 0",
+                self.name,
+                num(v)
             ));
         }
         if v < min || v > max {
             return Err(format!(
-                "{} = {n} refused: outside its range [{lo}, {hi}]",
-                self.name
+                "{} = {} refused: outside its range [{}, {}]",
+                self.name,
+                num(v),
+                num(min),
+                num(max)
             ));
         }
         Ok(())

@@ -24,7 +24,7 @@
 //! the warm rate. `own`: every run generates its own road (no `share_road`; no stop time).
 
 use fmi2_import::{Fmu, Instance, SimSpec, Value};
-use hpis::{Inputs, Layout, Params, Simulation};
+use hpis::{Inputs, Layout, Params, RoadSource, Simulation};
 use serde_json::{Value as Json, json};
 use std::sync::{Arc, Barrier};
 use std::time::Instant;
@@ -180,6 +180,8 @@ struct Refs {
     m3: u32,
     j: u32,
     rms: [u32; 6],
+    road_source: u32,
+    zr: [u32; 2],
 }
 
 impl Refs {
@@ -196,6 +198,8 @@ impl Refs {
             m3: vr("m3")?,
             j: vr("J")?,
             rms,
+            road_source: vr("road_source")?,
+            zr: [vr("zr_front")?, vr("zr_rear")?],
         })
     }
 }
@@ -256,6 +260,67 @@ fn fmu_once(
     let inst = fmu.instantiate("bench", false).map_err(err)?;
     fmu_init(&inst, refs, &p, mode, t_end).map_err(err)?;
     fmu_steps(&inst, comm, t_end).map_err(err)?;
+    let mut rms = [0.0; 6];
+    inst.get_real_into(&refs.rms, &mut rms).map_err(err)?;
+    inst.terminate().map_err(err)?;
+    drop(inst);
+    Ok((process_cpu() - c0, rms))
+}
+
+/// The external road of the benchmark: two sines per wheel (a long swell and a short
+/// ripple, centimetres high), the rear the front's `tau` later. Value and slope at `t`.
+fn external_road(t: f64) -> ([f64; 2], [f64; 2]) {
+    const TAU: f64 = 0.36;
+    let w = |t: f64| {
+        let (a, b) = (
+            2.0 * std::f64::consts::PI * 1.3,
+            2.0 * std::f64::consts::PI * 7.1,
+        );
+        (
+            0.01 * (a * t).sin() + 0.002 * (b * t).sin(),
+            0.01 * a * (a * t).cos() + 0.002 * b * (b * t).cos(),
+        )
+    };
+    let (f, r) = (w(t), w(t - TAU));
+    ([f.0, r.0], [f.1, r.1])
+}
+
+/// One run of the .fmu on the external road (`road_source` = external), the inputs and their
+/// slopes (fmi2SetRealInputDerivatives) set before every step, as a co-simulation master
+/// passing a road on does: from fmi2Instantiate to fmi2FreeInstance.
+#[inline(never)]
+fn fmu_external_once(
+    fmu: &Arc<Fmu>,
+    refs: &Refs,
+    layout: Layout,
+    dt: f64,
+    comm: f64,
+    t_end: f64,
+) -> Result<(f64, Rms), String> {
+    let p = params(layout, Road::Default, dt);
+    let err = |e: fmi2_import::Error| e.to_string();
+    let c0 = process_cpu();
+    let inst = fmu.instantiate("bench", false).map_err(err)?;
+    inst.set_integer(&[refs.road_source], &[RoadSource::External as i32])
+        .map_err(err)?;
+    let (z0, _) = external_road(0.0);
+    inst.set_real(&refs.zr, &z0).map_err(err)?;
+    fmu_init(&inst, refs, &p, RoadMode::Own, t_end).map_err(err)?;
+    let n = (t_end / comm - 1e-9).ceil().max(0.0) as u64;
+    let mut t = 0.0;
+    for k in 0..n {
+        let next = if k + 1 == n {
+            t_end
+        } else {
+            (k + 1) as f64 * comm
+        };
+        let (z, dz) = external_road(t);
+        inst.set_real(&refs.zr, &z).map_err(err)?;
+        inst.set_real_input_derivatives(&refs.zr, &[1, 1], &dz)
+            .map_err(err)?;
+        inst.do_step(t, next - t).map_err(err)?;
+        t = next;
+    }
     let mut rms = [0.0; 6];
     inst.get_real_into(&refs.rms, &mut rms).map_err(err)?;
     inst.terminate().map_err(err)?;
@@ -625,6 +690,8 @@ struct Args {
     threads_t: f64,
     layout: Layout,
     road: Road,
+    /// `--road external` (the .fmu only): the inputs of `external_road`.
+    external: bool,
     road_mode: RoadMode,
     dt: f64,
     comm: f64,
@@ -642,6 +709,7 @@ fn parse_args() -> Result<Args, String> {
         threads_t: 60.0,
         layout: Layout::S2,
         road: Road::Default,
+        external: false,
         road_mode: RoadMode::Shared,
         dt: 0.005,
         comm: 0.01,
@@ -662,9 +730,17 @@ fn parse_args() -> Result<Args, String> {
                 a.road = match val()?.as_str() {
                     "default" => Road::Default,
                     "kernel" => Road::Kernel,
+                    "external" => {
+                        a.external = true;
+                        Road::Default
+                    }
                     r => match r.strip_prefix("spacing:").map(str::parse::<f64>) {
                         Some(Ok(ds)) => Road::Spacing(ds),
-                        _ => return Err(format!("road {r:?}: default, kernel or spacing:DS")),
+                        _ => {
+                            return Err(format!(
+                                "road {r:?}: default, kernel, external or spacing:DS"
+                            ));
+                        }
                     },
                 }
             }
@@ -688,7 +764,7 @@ fn main() {
         "profile" => profile(&a),
         _ => Err(
             "usage: hpis-bench run --fmu FILE --out FILE [--t 600] [--quick] | \
-                  hpis-bench profile [--layout S2] [--road default|kernel|spacing:DS] \
+                  hpis-bench profile [--layout S2] [--road default|kernel|external|spacing:DS] \
                   [--road-mode shared|own] [--dt 0.005] [--t 600] [--fmu FILE [--comm 0.01]]"
                 .into(),
         ),
@@ -707,6 +783,17 @@ fn profile(a: &Args) -> Result<(), String> {
         Some(path) => {
             let fmu = Fmu::open(path).map_err(|e| e.to_string())?;
             let refs = Refs::new(&fmu)?;
+            if a.external {
+                let (c, rms) = fmu_external_once(&fmu, &refs, a.layout, a.dt, a.comm, a.t)?;
+                println!(
+                    "{} external road dt={} comm={} T={}: {c:.4} s CPU, rms {rms:?}",
+                    layout_name(a.layout),
+                    a.dt,
+                    a.comm,
+                    a.t
+                );
+                return Ok(());
+            }
             if a.road_mode == RoadMode::Shared {
                 fmu_warm_road(&fmu, &refs, a.layout, a.road, a.dt, a.t)?;
             }
@@ -878,6 +965,40 @@ fn run(a: &Args) -> Result<(), String> {
         headline_reps,
         ts,
     ));
+
+    // 4c. The external road: its inputs change at every communication point, so a point
+    //     inside an internal step splits it (partial steps, their S2 coefficients cached per
+    //     length). The .fmu at 10 ms and 1 ms communication steps, interleaved repetitions.
+    eprintln!("[4c/7] the external road at 10 ms and 1 ms communication steps");
+    for layout in LAYOUTS {
+        let (mut f10, mut f1) = (no_reps(), no_reps());
+        for _ in 0..headline_reps_1ms {
+            add_rep(
+                &mut f10,
+                fmu_external_once(&fmu, &refs, layout, dt0, 0.01, t),
+            );
+            add_rep(
+                &mut f1,
+                fmu_external_once(&fmu, &refs, layout, dt0, 0.001, t),
+            );
+        }
+        for (comm, r) in [(0.01, &f10), (0.001, &f1)] {
+            let mut j = record(
+                "external",
+                "fmu",
+                layout,
+                Road::Default,
+                RoadMode::Own,
+                dt0,
+                Some(comm),
+                t,
+                r,
+            );
+            j["road"] = json!("external");
+            progress(&j);
+            runs.push(j);
+        }
+    }
 
     // 5. Duration: S2 on the default road, default dt; native and .fmu (10 ms).
     eprintln!("[5/7] cost over the simulated duration");

@@ -6,6 +6,7 @@ mod cross_checks;
 mod dt_sweep;
 mod duration;
 mod equal_accuracy;
+mod external_road;
 mod hotspots;
 mod intro;
 mod machine;
@@ -71,6 +72,7 @@ pub fn render(r: &Report) -> String {
     }
     model_exchange::write(&mut w, r);
     road_spacing::write(&mut w, r);
+    external_road::write(&mut w, r);
     reproducing::write(&mut w, r);
     w
 }
