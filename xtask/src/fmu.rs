@@ -22,7 +22,7 @@ impl Built {
     }
 }
 
-/// The builds of an FMU's cdylib (`hpis`, and the test FMU `bump-road`).
+/// The builds of an FMU's cdylib (`hpis`, and the test FMUs `bump-road` and `rastrigin-fmu`).
 #[derive(Clone, Copy)]
 enum Build {
     /// A debug build for this machine, for the generated tables only.
@@ -180,20 +180,31 @@ fn write_zip(path: &std::path::Path, entries: &[(&str, Vec<u8>, u32)]) -> Result
 /// Builds `target/fmu/bump_road.fmu` (linux64): the road-bump FMU of the co-simulation tests
 /// (crates/bump-road), and returns its path.
 pub fn build_bump_road() -> Result<PathBuf, String> {
-    let built = cargo_build(Build::Linux64, "bump-road")?;
-    let crate_dir = root().join("crates").join("bump-road");
-    let path = root().join("target").join("fmu").join("bump_road.fmu");
+    build_test_fmu("bump-road", "bump_road")
+}
+
+/// Builds `target/fmu/rastrigin.fmu` (linux64): the multimodal test problem of the optimiser
+/// (crates/rastrigin-fmu, fmu-tests/bench/multimodal.py), and returns its path.
+pub fn build_rastrigin() -> Result<PathBuf, String> {
+    build_test_fmu("rastrigin-fmu", "rastrigin")
+}
+
+/// Packs a test FMU crate's linux64 library with the modelDescription.xml beside its manifest
+/// into `target/fmu/<model identifier>.fmu`.
+fn build_test_fmu(package: &str, identifier: &str) -> Result<PathBuf, String> {
+    let built = cargo_build(Build::Linux64, package)?;
+    let crate_dir = root().join("crates").join(package);
+    let dir = root().join("target").join("fmu");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join(format!("{identifier}.fmu"));
+    let library = format!("binaries/linux64/{identifier}.so");
     let entries = [
         (
             "modelDescription.xml",
             read(&crate_dir.join("modelDescription.xml"))?,
             0o644,
         ),
-        (
-            "binaries/linux64/bump_road.so",
-            read(&built.library)?,
-            0o755,
-        ),
+        (library.as_str(), read(&built.library)?, 0o755),
     ];
     write_zip(&path, &entries)?;
     Ok(path)

@@ -39,6 +39,8 @@ enum Task {
     },
     /// Build the FMU's linux64 and win64 binaries and bundle target/fmu/hpis.fmu.
     Fmu,
+    /// Build the test FMUs target/fmu/bump_road.fmu and target/fmu/rastrigin.fmu (linux64).
+    TestFmus,
     /// The robustness checks that are not `cargo test` (ROBUSTNESS.md).
     Robust,
     /// The benchmarks of BENCHMARKS.md (speed is measured here, not in `test`).
@@ -60,6 +62,9 @@ fn main() -> ExitCode {
         Task::Study(a) => paper::run(&a),
         Task::Test { pytest_args } => test(&pytest_args),
         Task::Fmu => fmu::build().map(|p| println!("{}", p.display())),
+        Task::TestFmus => fmu::build_bump_road()
+            .and_then(|b| Ok((b, fmu::build_rastrigin()?)))
+            .map(|(b, r)| println!("{}\n{}", b.display(), r.display())),
         Task::Robust => robust::run(),
         Task::Bench(a) => bench::run(&a),
         Task::Calibrate(a) => paper::calibrate(&a),
