@@ -5,13 +5,15 @@ side with our optimiser (`hpis-anneal optimize`, the Rust importer), at equal ev
     target/venv/bin/python fmu-tests/bench/peers.py --fmu target/fmu/hpis.fmu \
         --cli /tmp/target-peers/release/hpis-anneal --out target/peers \
         [--budgets 300,1000] [--layouts S2,S1] [--speeds 10,15,20] [--extra-seeds 2,3,4,5]
-        [--stop 120] [--threads 2] [--render-only]
+        [--stop 120] [--threads 2] [--preset presets/paper.toml] [--penalty step:200]
+        [--seeds-at-every-speed] [--render-only]
 
 PEERS.md shows the results of the run with every option above (about 5.5 min on 2 cores).
 
 The objective is the study's (STUDY.md, `cargo xtask study`): X = [b1, b2, c1, c2] in
 b in [0, 3000] kg, c in [0, 10000] N s/m; f(X) = sum over the six `final:rms_*` outputs of
-RMS(X)/RMS(S0) + 200 if any index is worse than S0's (the paper's step penalty). Every
+RMS(X)/RMS(S0) + 200 if any index is worse than S0's (the paper's step penalty; `--penalty
+graded:W` adds W * sum of max(0, ratio - 1) instead, as `hpis-anneal --penalty graded:W` does). Every
 evaluation is one co-simulation of T = 120 s (communication step 1 s; only the final values of
 the FMU's own running RMS from t_settle = 5 s are read) on road seed 1, class B, internal road,
 at the given speed, with the `paper` preset's vehicle (presets/paper.toml). The S0 baseline is
@@ -69,7 +71,6 @@ LOWER = [0.0, 0.0, 0.0, 0.0]
 UPPER = [3000.0, 3000.0, 10000.0, 10000.0]
 STARTS = {"b1": [980, 1960, 2940], "b2": [980, 1960, 2940],
           "c1": [2800, 5600, 8400], "c2": [2800, 5600, 8400]}
-PENALTY = 200.0
 METHODS = ["ours", "dual_annealing", "differential_evolution"]
 
 
@@ -79,12 +80,13 @@ class FmpyObjective:
     workers do), fixed settings + X set in the instantiated state, setupExperiment, initialise,
     doStep to the stop time, read the six RMS outputs, terminate."""
 
-    def __init__(self, fmu_path, fixed, stop, comm):
+    def __init__(self, fmu_path, fixed, stop, comm, penalty="step:200"):
         self.md = read_model_description(fmu_path)
         self.unzipdir = extract(fmu_path)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.stop, self.comm = stop, comm
         self.fixed = dict(fixed)
+        self.penalty = parse_penalty(penalty)
         self.rms_vrs = [self.vars[n].valueReference for n in RMS_NAMES]
         self.x_vrs = [self.vars[n].valueReference for n in PARAMS]
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
@@ -157,7 +159,7 @@ class FmpyObjective:
         self.baseline = self.rms({"layout": "S0"})
 
     def f(self, x):
-        """The study's objective: sum of ratios to S0 + step penalty 200."""
+        """The study's objective: sum of ratios to S0 + the penalty."""
         try:
             values = self.rms(x=x)
         except Exception as e:  # a failed simulation: +inf, as the Rust objective does
@@ -171,12 +173,25 @@ class FmpyObjective:
             return math.inf
         ratios = [v / b for v, b in zip(values, self.baseline)]
         f = sum(ratios)
-        if any(r > 1.0 for r in ratios):
-            f += PENALTY
+        kind, amount = self.penalty
+        if kind == "step" and any(r > 1.0 for r in ratios):
+            f += amount
+        elif kind == "graded":
+            f += amount * sum(max(0.0, r - 1.0) for r in ratios)
         return f if math.isfinite(f) else math.inf
 
     def close(self):
         self.slave.freeInstance()
+
+
+def parse_penalty(text):
+    """`step:P`, `graded:W` or `none`, as the CLI's --penalty."""
+    if text == "none":
+        return ("none", 0.0)
+    kind, amount = text.split(":")
+    if kind not in ("step", "graded"):
+        raise ValueError(f"--penalty {text!r}: write step:P, graded:W or none")
+    return (kind, float(amount))
 
 
 class BudgetExhausted(Exception):
@@ -229,7 +244,7 @@ def run_peer(method, objective, budget, seed):
 
 
 # -------------------------------------------------------------------------------- ours ------
-def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, out_dir):
+def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, out_dir, penalty):
     if os.path.exists(out_dir):
         shutil.rmtree(out_dir)  # a fresh journal: every evaluation is really simulated
     cmd = [cli, "optimize", "--fmu", fmu]
@@ -239,7 +254,7 @@ def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, ou
         cmd += ["--start", f"{p}=" + ",".join(str(v) for v in STARTS[p])]
     for name, value in fixed.items():
         cmd += ["--set", f"{name}={value}"]
-    cmd += ["--set", f"layout={layout}", "--baseline", "layout=S0", "--penalty", f"step:{PENALTY:g}"]
+    cmd += ["--set", f"layout={layout}", "--baseline", "layout=S0", "--penalty", penalty]
     for n in RMS_NAMES:
         cmd += ["--objective", f"final:{n}"]
     cmd += ["--start", "0", "--stop", f"{stop_time:g}", "--step", f"{comm:g}",
@@ -336,6 +351,9 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="search seed of all three methods")
     ap.add_argument("--extra-seeds", default="",
                     help="more search seeds (e.g. 2,3,4,5), run at the first speed only, for the spread")
+    ap.add_argument("--seeds-at-every-speed", action="store_true",
+                    help="run --extra-seeds at every speed, not only the first")
+    ap.add_argument("--penalty", default="step:200", help="step:P, graded:W or none")
     ap.add_argument("--threads", type=int, default=2, help="threads of ours")
     ap.add_argument("--render-only", action="store_true",
                     help="only rewrite table.md from an existing OUT/results.json")
@@ -368,7 +386,7 @@ def main():
                 cpu_model=cpu_model(), loadavg_start=load, fmu=os.path.abspath(args.fmu),
                 fmu_guid=read_model_description(fmu).guid, preset=args.preset,
                 fmu_sha256=hashlib.sha256(open(fmu, "rb").read()).hexdigest(),
-                stop=args.stop, comm=args.comm, settle=args.settle, road_seed=args.road_seed,
+                penalty=args.penalty, stop=args.stop, comm=args.comm, settle=args.settle, road_seed=args.road_seed,
                 seed=args.seed, extra_seeds=extra, threads=args.threads, budgets=budgets,
                 argv=sys.argv)
     print(f"load average at start: {load}", file=sys.stderr)
@@ -377,9 +395,9 @@ def main():
         fixed = dict(preset)
         fixed.update({"road_source": "internal", "road_class": "B", "seed": args.road_seed,
                       "speed": speed, "t_settle": args.settle})
-        seeds = [args.seed] + (extra if k == 0 else [])
+        seeds = [args.seed] + (extra if k == 0 or args.seeds_at_every_speed else [])
         for layout in layouts:
-            obj = FmpyObjective(fmu, dict(fixed, layout=layout), args.stop, args.comm)
+            obj = FmpyObjective(fmu, dict(fixed, layout=layout), args.stop, args.comm, args.penalty)
             w0 = time.perf_counter()
             obj.set_baseline()
             base_wall = time.perf_counter() - w0
@@ -390,7 +408,8 @@ def main():
                 for budget in budgets:
                     tag = f"{case}_{budget}" + ("" if seed == args.seed else f"_seed{seed}")
                     runs = [run_ours(args.cli, fmu, fixed, layout, budget, args.stop, args.comm,
-                                     seed, args.threads, os.path.join(args.out, "ours", tag))]
+                                     seed, args.threads, os.path.join(args.out, "ours", tag),
+                                     args.penalty)]
                     # the fmpy objective at our best X: the two importers must agree
                     f_py = obj.f([runs[0]["x"][p] for p in PARAMS])
                     checks.append(dict(case=case, budget=budget, seed=seed,
