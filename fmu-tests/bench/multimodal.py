@@ -1,7 +1,7 @@
 r"""The multimodal problem of PEERS.md: rastrigin.fmu (crates/rastrigin-fmu, a shifted,
 anisotropic Rastrigin function of x1..x4, global minimum f = 0 at (1.3, -2.1, 3.7, 31.4), about
 14 000 local minima in the box) optimised by our optimiser (`hpis-anneal optimize`, the Rust
-importer, the command line's defaults), scipy.optimize.dual_annealing and
+importer, the command line's defaults, and with --no-multistart), scipy.optimize.dual_annealing and
 scipy.optimize.differential_evolution (through fmpy), at equal evaluation budgets, over search
 seeds 1..10.
 
@@ -46,7 +46,10 @@ from fmpy.fmi2 import FMU2Slave
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 PARAMS = ["x1", "x2", "x3", "x4"]
-METHODS = ["ours", "dual_annealing", "differential_evolution"]
+# Ours with the command line's defaults, and with one chain from the box's centre instead of the
+# 81-point start grid (the multi-start spreads the budget over 81 chains).
+OURS = {"ours": [], "ours --no-multistart": ["--no-multistart"]}
+METHODS = list(OURS) + ["dual_annealing", "differential_evolution"]
 SUCCESS = 1e-3  # f at the global minimum is 0
 
 
@@ -117,11 +120,11 @@ def run_peer(method, objective, budget, seed):
                 evaluations=counted.n, wall=time.perf_counter() - w0, curve=counted.curve)
 
 
-def run_ours(cli, fmu, bounds, budget, seed, out_dir):
+def run_ours(cli, fmu, bounds, budget, seed, out_dir, variant="ours"):
     if os.path.exists(out_dir):
         shutil.rmtree(out_dir)  # no journal to answer from
     cmd = [cli, "optimize", "--fmu", fmu, "--objective", "final:f", "--seed", str(seed),
-           "--threads", "1", "--budget", str(budget), "--out", out_dir]
+           "--threads", "1", "--budget", str(budget), "--out", out_dir] + OURS[variant]
     for p, (lo, hi) in zip(PARAMS, bounds):
         cmd += ["--param", f"{p}={lo:g}:{hi:g}"]
     w0 = time.perf_counter()
@@ -139,7 +142,7 @@ def run_ours(cli, fmu, bounds, budget, seed, out_dir):
                 curve.append(b)
             if e > 0:
                 curve[e - 1] = min(curve[e - 1], b)
-    return dict(method="ours", best_f=res["best"]["f"], x=[res["best"]["x"][p] for p in PARAMS],
+    return dict(method=variant, best_f=res["best"]["f"], x=[res["best"]["x"][p] for p in PARAMS],
                 evaluations=res["counts"]["evaluations"], wall=wall, curve=curve,
                 stop=res["stop"].get("why", ""))
 
@@ -244,12 +247,15 @@ def main():
         runs, rel, absd = [], [], []
         for budget in [int(b) for b in args.budgets.split(",")]:
             for seed in [int(s) for s in args.seeds.split(",")]:
-                ours = run_ours(args.cli, fmu, obj.bounds, budget, seed,
-                                os.path.join(args.out, "ours", f"{budget}_seed{seed}"))
-                f_py = obj.f(ours["x"])
-                absd.append(abs(f_py - ours["best_f"]))
-                rel.append(absd[-1] / max(abs(ours["best_f"]), 1e-300))
-                for r in [ours] + [run_peer(m, obj, budget, seed) for m in METHODS[1:]]:
+                ours = [run_ours(args.cli, fmu, obj.bounds, budget, seed,
+                                 os.path.join(args.out, "ours", f"{budget}_seed{seed}_{k}"), v)
+                        for k, v in enumerate(OURS)]
+                for r in ours:
+                    f_py = obj.f(r["x"])
+                    absd.append(abs(f_py - r["best_f"]))
+                    rel.append(absd[-1] / max(abs(r["best_f"]), 1e-300))
+                peers = [run_peer(m, obj, budget, seed) for m in METHODS[len(OURS):]]
+                for r in ours + peers:
                     r.update(budget=budget, seed=seed)
                     print(f"N={budget:<6} seed {seed:<2} {r['method']:<23} f={r['best_f']:.4g} "
                           f"evals={r['evaluations']} wall={r['wall']:.2f}s", file=sys.stderr,

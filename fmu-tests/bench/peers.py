@@ -501,6 +501,22 @@ def render(runs, checks, meta):
                          + " | ".join(gaps)
                          + f" | {np.median([r['best_f'] - bk for r in rs]):.5f} | "
                          + (f"{hit:.0f}" if math.isfinite(hit) else "-") + " |")
+    budgets = sorted({r["budget"] for r in runs})
+    if len(budgets) > 1:
+        lines += ["", "Separate runs: best f minus the best known of the run made with each budget "
+                  "(median over the seeds run for the case), not a prefix of a longer run.", "",
+                  "| case | method | seeds | " + " | ".join(f"budget {b}" for b in budgets) + " |",
+                  "|---|---|---|" + "---|" * len(budgets)]
+        groups = {}
+        for r in runs:
+            groups.setdefault((r["case"], r["method"]), {}).setdefault(r["budget"], []).append(r)
+        for (case, method), by_budget in groups.items():
+            bk = best_known[case]
+            cells = [f"{np.median([r['best_f'] - bk for r in by_budget[b]]):.5f}"
+                     if b in by_budget else "" for b in budgets]
+            lines.append(f"| {case.replace('_', ' ')} m/s | {method} | "
+                         f"{len(by_budget[budgets[-1]])} | " + " | ".join(cells) + " |")
+        lines += ["", prefix_check(runs, budgets)]
     lines.append("")
     lines.append("fmpy's objective at ours' best X against the Rust importer's f: largest relative "
                  f"difference {max(c['rel'] for c in checks):.1e} over {len(checks)} points.")
@@ -508,6 +524,27 @@ def render(runs, checks, meta):
     lines.append(f"Total wall time {meta['wall_total']:.1f} s; load average (1 min) at start "
                  f"{meta['loadavg_start'][0]:.2f}, at end {meta['loadavg_end'][0]:.2f}.")
     return "\n".join(lines) + "\n"
+
+
+def prefix_check(runs, budgets):
+    """Whether each method's budget-B run is the first B evaluations of its largest-budget run
+    (same case and seed): the same best-f curve, evaluation by evaluation."""
+    top, by_key, parts = budgets[-1], {}, []
+    for r in runs:
+        by_key[(r["method"], r["case"], r["seed"], r["budget"])] = r
+    for method in METHODS:
+        same = total = 0
+        for (m, case, seed, b), r in by_key.items():
+            long = by_key.get((m, case, seed, top))
+            if m != method or b == top or long is None:
+                continue
+            total += 1
+            same += r["curve"] == long["curve"][:len(r["curve"])]
+        if total:
+            parts.append(f"{method} {same}/{total}")
+    return ("Prefix check (a budget-B run's best-f curve equal, evaluation by evaluation, to the "
+            f"first evaluations of the budget-{top} run with the same case and seed): "
+            + ", ".join(parts) + ".")
 
 
 def cpu_model():
