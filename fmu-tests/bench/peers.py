@@ -314,13 +314,17 @@ def maybe_plot(path, runs, title):
     except ImportError:
         return False
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    # The gap above the best of these runs, on log axes: the methods differ by 1e-5 to 1e-1.
+    low = min(r["best_f"] for r in runs)
     for r in runs:
-        c = np.array(r["curve"])
+        c = np.array(r["curve"]) - low + 1e-6
         ok = c < 100  # before the first point without penalty the curve is off the scale
         x = np.arange(1, len(c) + 1)
         ax.plot(x[ok], c[ok], label=f"{r['method']} ({r['best_f']:.5f})")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.set_xlabel("evaluations")
-    ax.set_ylabel("best f")
+    ax.set_ylabel(f"best f - {low:.5f} + 1e-6")
     ax.set_title(title)
     ax.legend()
     fig.tight_layout()
