@@ -31,8 +31,8 @@ fn fmu() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("rastrigin");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("rastrigin.fmu");
-    let xml = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription.xml"))
-        .unwrap();
+    let xml =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription.xml")).unwrap();
     let so = std::fs::read(library()).unwrap();
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     let opts = zip::write::SimpleFileOptions::default().unix_permissions(0o755);
