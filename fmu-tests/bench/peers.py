@@ -464,8 +464,9 @@ def render(runs, checks, meta):
             f"{r['best_f'] - best_known[r['case']]:.5f} | {fmt_x(r['x'])} | {r['evaluations']} | "
             f"{near if near else '-'} | {r['wall']:.2f} | {r['cpu']:.2f} | {at300} | {stop} |")
     seeds = sorted({r["seed"] for r in runs})
+    every_speed = len({r["speed"] for r in runs if r["seed"] != main_seed}) > 1
     if len(seeds) > 1:
-        lines += ["", f"Over search seeds {', '.join(map(str, seeds))} (first speed only): best f "
+        lines += ["", f"Over search seeds {', '.join(map(str, seeds))} ({'every speed' if every_speed else 'first speed only'}): best f "
                   "median [min, max], how many seeds came within 1e-3 of the best known, "
                   "mean wall time.", "",
                   "| case | budget | method | median best f | min | max | within 1e-3 | mean wall [s] |",
