@@ -360,7 +360,7 @@ def main():
     ap.add_argument("--penalty", default="step:200", help="step:P, graded:W or none")
     ap.add_argument("--threads", type=int, default=2, help="threads of ours")
     ap.add_argument("--render-only", action="store_true",
-                    help="only rewrite table.md from an existing OUT/results.json")
+                    help="only rewrite table.md and the PNGs from an existing OUT/results.json")
     args = ap.parse_args()
 
     if args.render_only:
@@ -369,6 +369,13 @@ def main():
         table = render(d["runs"], d["checks"], d["meta"])
         with open(os.path.join(args.out, "table.md"), "w") as fh:
             fh.write(table)
+        groups = {}
+        for r in d["runs"]:
+            groups.setdefault((r["layout"], r["speed"], r["budget"], r["seed"]), []).append(r)
+        for (layout, speed, budget, seed), rs in groups.items():
+            tag = f"{layout}_{speed:g}_{budget}" + ("" if seed == d["meta"]["seed"] else f"_seed{seed}")
+            maybe_plot(os.path.join(args.out, f"curves_{tag}.png"), rs,
+                       f"{layout} at {speed:g} m/s, budget {budget}, seed {seed}")
         print(table)
         return
 
