@@ -6,7 +6,7 @@ side with our optimiser (`hpis-anneal optimize`, the Rust importer), at equal ev
         --cli /tmp/target-peers/release/hpis-anneal --out target/peers \
         [--budgets 300,1000] [--layouts S2,S1] [--speeds 10,15,20] [--extra-seeds 2,3,4,5]
         [--stop 120] [--threads 2] [--preset presets/paper.toml] [--penalty step:200]
-        [--seeds-at-every-speed] [--render-only]
+        [--seeds-at-every-speed] [--render-only] [--merge DIR DIR ...]
 
 PEERS.md shows the results of the run with every option above (about 5.5 min on 2 cores).
 
@@ -359,10 +359,26 @@ def main():
                     help="run --extra-seeds at every speed, not only the first")
     ap.add_argument("--penalty", default="step:200", help="step:P, graded:W or none")
     ap.add_argument("--threads", type=int, default=2, help="threads of ours")
+    ap.add_argument("--merge", nargs="+", metavar="DIR",
+                    help="merge the results.json of these output folders into OUT and render it")
     ap.add_argument("--render-only", action="store_true",
                     help="only rewrite table.md and the PNGs from an existing OUT/results.json")
     args = ap.parse_args()
 
+    if args.merge:
+        # Runs made in several invocations (e.g. seeds 1-3 and 4-5) rendered as one benchmark.
+        parts = []
+        for folder in args.merge:
+            with open(os.path.join(folder, "results.json")) as fh:
+                parts.append(json.load(fh))
+        merged = dict(parts[0], runs=[r for p in parts for r in p["runs"]],
+                      checks=[c for p in parts for c in p["checks"]])
+        merged["meta"] = dict(parts[0]["meta"], merged_from=args.merge,
+                              wall_total=sum(p["meta"]["wall_total"] for p in parts))
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "results.json"), "w") as fh:
+            json.dump(merged, fh, indent=1)
+        args.render_only = True
     if args.render_only:
         with open(os.path.join(args.out, "results.json")) as fh:
             d = json.load(fh)
