@@ -5,13 +5,15 @@ side with our optimiser (`hpis-anneal optimize`, the Rust importer), at equal ev
     target/venv/bin/python fmu-tests/bench/peers.py --fmu target/fmu/hpis.fmu \
         --cli /tmp/target-peers/release/hpis-anneal --out target/peers \
         [--budgets 300,1000] [--layouts S2,S1] [--speeds 10,15,20] [--extra-seeds 2,3,4,5]
-        [--stop 120] [--threads 2] [--render-only]
+        [--stop 120] [--threads 2] [--preset presets/paper.toml] [--penalty step:200]
+        [--seeds-at-every-speed] [--render-only] [--merge DIR DIR ...]
 
 PEERS.md shows the results of the run with every option above (about 5.5 min on 2 cores).
 
 The objective is the study's (STUDY.md, `cargo xtask study`): X = [b1, b2, c1, c2] in
 b in [0, 3000] kg, c in [0, 10000] N s/m; f(X) = sum over the six `final:rms_*` outputs of
-RMS(X)/RMS(S0) + 200 if any index is worse than S0's (the paper's step penalty). Every
+RMS(X)/RMS(S0) + 200 if any index is worse than S0's (the paper's step penalty; `--penalty
+graded:W` adds W * sum of max(0, ratio - 1) instead, as `hpis-anneal --penalty graded:W` does). Every
 evaluation is one co-simulation of T = 120 s (communication step 1 s; only the final values of
 the FMU's own running RMS from t_settle = 5 s are read) on road seed 1, class B, internal road,
 at the given speed, with the `paper` preset's vehicle (presets/paper.toml). The S0 baseline is
@@ -69,7 +71,6 @@ LOWER = [0.0, 0.0, 0.0, 0.0]
 UPPER = [3000.0, 3000.0, 10000.0, 10000.0]
 STARTS = {"b1": [980, 1960, 2940], "b2": [980, 1960, 2940],
           "c1": [2800, 5600, 8400], "c2": [2800, 5600, 8400]}
-PENALTY = 200.0
 METHODS = ["ours", "dual_annealing", "differential_evolution"]
 
 
@@ -79,12 +80,13 @@ class FmpyObjective:
     workers do), fixed settings + X set in the instantiated state, setupExperiment, initialise,
     doStep to the stop time, read the six RMS outputs, terminate."""
 
-    def __init__(self, fmu_path, fixed, stop, comm):
+    def __init__(self, fmu_path, fixed, stop, comm, penalty="step:200"):
         self.md = read_model_description(fmu_path)
         self.unzipdir = extract(fmu_path)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.stop, self.comm = stop, comm
         self.fixed = dict(fixed)
+        self.penalty = parse_penalty(penalty)
         self.rms_vrs = [self.vars[n].valueReference for n in RMS_NAMES]
         self.x_vrs = [self.vars[n].valueReference for n in PARAMS]
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
@@ -157,7 +159,7 @@ class FmpyObjective:
         self.baseline = self.rms({"layout": "S0"})
 
     def f(self, x):
-        """The study's objective: sum of ratios to S0 + step penalty 200."""
+        """The study's objective: sum of ratios to S0 + the penalty."""
         try:
             values = self.rms(x=x)
         except Exception as e:  # a failed simulation: +inf, as the Rust objective does
@@ -171,12 +173,25 @@ class FmpyObjective:
             return math.inf
         ratios = [v / b for v, b in zip(values, self.baseline)]
         f = sum(ratios)
-        if any(r > 1.0 for r in ratios):
-            f += PENALTY
+        kind, amount = self.penalty
+        if kind == "step" and any(r > 1.0 for r in ratios):
+            f += amount
+        elif kind == "graded":
+            f += amount * sum(max(0.0, r - 1.0) for r in ratios)
         return f if math.isfinite(f) else math.inf
 
     def close(self):
         self.slave.freeInstance()
+
+
+def parse_penalty(text):
+    """`step:P`, `graded:W` or `none`, as the CLI's --penalty."""
+    if text == "none":
+        return ("none", 0.0)
+    kind, amount = text.split(":")
+    if kind not in ("step", "graded"):
+        raise ValueError(f"--penalty {text!r}: write step:P, graded:W or none")
+    return (kind, float(amount))
 
 
 class BudgetExhausted(Exception):
@@ -229,7 +244,7 @@ def run_peer(method, objective, budget, seed):
 
 
 # -------------------------------------------------------------------------------- ours ------
-def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, out_dir):
+def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, out_dir, penalty):
     if os.path.exists(out_dir):
         shutil.rmtree(out_dir)  # a fresh journal: every evaluation is really simulated
     cmd = [cli, "optimize", "--fmu", fmu]
@@ -239,7 +254,7 @@ def run_ours(cli, fmu, fixed, layout, budget, stop_time, comm, seed, threads, ou
         cmd += ["--start", f"{p}=" + ",".join(str(v) for v in STARTS[p])]
     for name, value in fixed.items():
         cmd += ["--set", f"{name}={value}"]
-    cmd += ["--set", f"layout={layout}", "--baseline", "layout=S0", "--penalty", f"step:{PENALTY:g}"]
+    cmd += ["--set", f"layout={layout}", "--baseline", "layout=S0", "--penalty", penalty]
     for n in RMS_NAMES:
         cmd += ["--objective", f"final:{n}"]
     cmd += ["--start", "0", "--stop", f"{stop_time:g}", "--step", f"{comm:g}",
@@ -299,13 +314,17 @@ def maybe_plot(path, runs, title):
     except ImportError:
         return False
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    # The gap above the best of these runs, on log axes: the methods differ by 1e-5 to 1e-1.
+    low = min(r["best_f"] for r in runs)
     for r in runs:
-        c = np.array(r["curve"])
+        c = np.array(r["curve"]) - low + 1e-6
         ok = c < 100  # before the first point without penalty the curve is off the scale
         x = np.arange(1, len(c) + 1)
         ax.plot(x[ok], c[ok], label=f"{r['method']} ({r['best_f']:.5f})")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.set_xlabel("evaluations")
-    ax.set_ylabel("best f")
+    ax.set_ylabel(f"best f - {low:.5f} + 1e-6")
     ax.set_title(title)
     ax.legend()
     fig.tight_layout()
@@ -336,17 +355,43 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="search seed of all three methods")
     ap.add_argument("--extra-seeds", default="",
                     help="more search seeds (e.g. 2,3,4,5), run at the first speed only, for the spread")
+    ap.add_argument("--seeds-at-every-speed", action="store_true",
+                    help="run --extra-seeds at every speed, not only the first")
+    ap.add_argument("--penalty", default="step:200", help="step:P, graded:W or none")
     ap.add_argument("--threads", type=int, default=2, help="threads of ours")
+    ap.add_argument("--merge", nargs="+", metavar="DIR",
+                    help="merge the results.json of these output folders into OUT and render it")
     ap.add_argument("--render-only", action="store_true",
-                    help="only rewrite table.md from an existing OUT/results.json")
+                    help="only rewrite table.md and the PNGs from an existing OUT/results.json")
     args = ap.parse_args()
 
+    if args.merge:
+        # Runs made in several invocations (e.g. seeds 1-3 and 4-5) rendered as one benchmark.
+        parts = []
+        for folder in args.merge:
+            with open(os.path.join(folder, "results.json")) as fh:
+                parts.append(json.load(fh))
+        merged = dict(parts[0], runs=[r for p in parts for r in p["runs"]],
+                      checks=[c for p in parts for c in p["checks"]])
+        merged["meta"] = dict(parts[0]["meta"], merged_from=args.merge,
+                              wall_total=sum(p["meta"]["wall_total"] for p in parts))
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "results.json"), "w") as fh:
+            json.dump(merged, fh, indent=1)
+        args.render_only = True
     if args.render_only:
         with open(os.path.join(args.out, "results.json")) as fh:
             d = json.load(fh)
         table = render(d["runs"], d["checks"], d["meta"])
         with open(os.path.join(args.out, "table.md"), "w") as fh:
             fh.write(table)
+        groups = {}
+        for r in d["runs"]:
+            groups.setdefault((r["layout"], r["speed"], r["budget"], r["seed"]), []).append(r)
+        for (layout, speed, budget, seed), rs in groups.items():
+            tag = f"{layout}_{speed:g}_{budget}" + ("" if seed == d["meta"]["seed"] else f"_seed{seed}")
+            maybe_plot(os.path.join(args.out, f"curves_{tag}.png"), rs,
+                       f"{layout} at {speed:g} m/s, budget {budget}, seed {seed}")
         print(table)
         return
 
@@ -368,7 +413,7 @@ def main():
                 cpu_model=cpu_model(), loadavg_start=load, fmu=os.path.abspath(args.fmu),
                 fmu_guid=read_model_description(fmu).guid, preset=args.preset,
                 fmu_sha256=hashlib.sha256(open(fmu, "rb").read()).hexdigest(),
-                stop=args.stop, comm=args.comm, settle=args.settle, road_seed=args.road_seed,
+                penalty=args.penalty, stop=args.stop, comm=args.comm, settle=args.settle, road_seed=args.road_seed,
                 seed=args.seed, extra_seeds=extra, threads=args.threads, budgets=budgets,
                 argv=sys.argv)
     print(f"load average at start: {load}", file=sys.stderr)
@@ -377,9 +422,9 @@ def main():
         fixed = dict(preset)
         fixed.update({"road_source": "internal", "road_class": "B", "seed": args.road_seed,
                       "speed": speed, "t_settle": args.settle})
-        seeds = [args.seed] + (extra if k == 0 else [])
+        seeds = [args.seed] + (extra if k == 0 or args.seeds_at_every_speed else [])
         for layout in layouts:
-            obj = FmpyObjective(fmu, dict(fixed, layout=layout), args.stop, args.comm)
+            obj = FmpyObjective(fmu, dict(fixed, layout=layout), args.stop, args.comm, args.penalty)
             w0 = time.perf_counter()
             obj.set_baseline()
             base_wall = time.perf_counter() - w0
@@ -390,7 +435,8 @@ def main():
                 for budget in budgets:
                     tag = f"{case}_{budget}" + ("" if seed == args.seed else f"_seed{seed}")
                     runs = [run_ours(args.cli, fmu, fixed, layout, budget, args.stop, args.comm,
-                                     seed, args.threads, os.path.join(args.out, "ours", tag))]
+                                     seed, args.threads, os.path.join(args.out, "ours", tag),
+                                     args.penalty)]
                     # the fmpy objective at our best X: the two importers must agree
                     f_py = obj.f([runs[0]["x"][p] for p in PARAMS])
                     checks.append(dict(case=case, budget=budget, seed=seed,
@@ -441,8 +487,9 @@ def render(runs, checks, meta):
             f"{r['best_f'] - best_known[r['case']]:.5f} | {fmt_x(r['x'])} | {r['evaluations']} | "
             f"{near if near else '-'} | {r['wall']:.2f} | {r['cpu']:.2f} | {at300} | {stop} |")
     seeds = sorted({r["seed"] for r in runs})
+    every_speed = len({r["speed"] for r in runs if r["seed"] != main_seed}) > 1
     if len(seeds) > 1:
-        lines += ["", f"Over search seeds {', '.join(map(str, seeds))} (first speed only): best f "
+        lines += ["", f"Over search seeds {', '.join(map(str, seeds))} ({'every speed' if every_speed else 'first speed only'}): best f "
                   "median [min, max], how many seeds came within 1e-3 of the best known, "
                   "mean wall time.", "",
                   "| case | budget | method | median best f | min | max | within 1e-3 | mean wall [s] |",
@@ -482,6 +529,22 @@ def render(runs, checks, meta):
                          + " | ".join(gaps)
                          + f" | {np.median([r['best_f'] - bk for r in rs]):.5f} | "
                          + (f"{hit:.0f}" if math.isfinite(hit) else "-") + " |")
+    budgets = sorted({r["budget"] for r in runs})
+    if len(budgets) > 1:
+        lines += ["", "Separate runs: best f minus the best known of the run made with each budget "
+                  "(median over the seeds run for the case), not a prefix of a longer run.", "",
+                  "| case | method | seeds | " + " | ".join(f"budget {b}" for b in budgets) + " |",
+                  "|---|---|---|" + "---|" * len(budgets)]
+        groups = {}
+        for r in runs:
+            groups.setdefault((r["case"], r["method"]), {}).setdefault(r["budget"], []).append(r)
+        for (case, method), by_budget in groups.items():
+            bk = best_known[case]
+            cells = [f"{np.median([r['best_f'] - bk for r in by_budget[b]]):.5f}"
+                     if b in by_budget else "" for b in budgets]
+            lines.append(f"| {case.replace('_', ' ')} m/s | {method} | "
+                         f"{len(by_budget[budgets[-1]])} | " + " | ".join(cells) + " |")
+        lines += ["", prefix_check(runs, budgets)]
     lines.append("")
     lines.append("fmpy's objective at ours' best X against the Rust importer's f: largest relative "
                  f"difference {max(c['rel'] for c in checks):.1e} over {len(checks)} points.")
@@ -489,6 +552,27 @@ def render(runs, checks, meta):
     lines.append(f"Total wall time {meta['wall_total']:.1f} s; load average (1 min) at start "
                  f"{meta['loadavg_start'][0]:.2f}, at end {meta['loadavg_end'][0]:.2f}.")
     return "\n".join(lines) + "\n"
+
+
+def prefix_check(runs, budgets):
+    """Whether each method's budget-B run is the first B evaluations of its largest-budget run
+    (same case and seed): the same best-f curve, evaluation by evaluation."""
+    top, by_key, parts = budgets[-1], {}, []
+    for r in runs:
+        by_key[(r["method"], r["case"], r["seed"], r["budget"])] = r
+    for method in METHODS:
+        same = total = 0
+        for (m, case, seed, b), r in by_key.items():
+            long = by_key.get((m, case, seed, top))
+            if m != method or b == top or long is None:
+                continue
+            total += 1
+            same += r["curve"] == long["curve"][:len(r["curve"])]
+        if total:
+            parts.append(f"{method} {same}/{total}")
+    return ("Prefix check (a budget-B run's best-f curve equal, evaluation by evaluation, to the "
+            f"first evaluations of the budget-{top} run with the same case and seed): "
+            + ", ".join(parts) + ".")
 
 
 def cpu_model():
