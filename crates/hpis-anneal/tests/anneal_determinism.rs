@@ -178,10 +178,12 @@ fn a_budget_cut_run_resumed_with_the_full_budget_equals_uninterrupted() {
     assert_eq!(to_json(&full), to_json(&reference));
     assert!(computed.iter().all(|k| !before.contains(k)));
     // The short run is a prefix of the full one's until its final local
-    // search (or its stop rule, whose patience is a share of the budget):
-    // most of its evaluations were reused.
+    // search, its stop rule (whose patience is a share of the budget) or,
+    // once pruning has left one chain, its first cooling stage (the target
+    // acceptance falls over the budget): most of its evaluations were
+    // reused (318 of 500 measured; 350 or more before pruning).
     assert!(
-        full.session.from_store >= 350,
+        full.session.from_store >= 300,
         "{}",
         full.session.from_store
     );

@@ -15,14 +15,33 @@ fn solve(
     seed: u64,
     improvements: Improvements,
 ) -> AnnealResult {
+    solve_with(f, bounds, budget, seed, improvements, |_| {})
+}
+
+/// As `solve`, with `adjust` applied to the configuration.
+fn solve_with(
+    f: &(dyn Fn(&[f64]) -> f64 + Sync),
+    bounds: &[(f64, f64)],
+    budget: usize,
+    seed: u64,
+    improvements: Improvements,
+    adjust: impl Fn(&mut AnnealConfig),
+) -> AnnealResult {
     let space = SearchBox::unnamed(bounds).unwrap();
-    let config = AnnealConfig {
+    let mut config = AnnealConfig {
         budget,
         seed,
         improvements,
         ..AnnealConfig::default()
     };
+    adjust(&mut config);
     minimize(&f, &space, &config, 2).unwrap()
+}
+
+/// Every start chain anneals to the end (pruning off): the tests of the
+/// paper's multi-chain schedule, archive and stop rule.
+fn no_prune(c: &mut AnnealConfig) {
+    c.prune.enabled = false;
 }
 
 fn max_abs_error(x: &[f64], at: &[f64]) -> f64 {
@@ -115,13 +134,25 @@ fn rastrigin_4d_global_minimum_in_30000_evaluations() {
 #[test]
 fn branin_reaches_a_global_minimum_and_remembers_all_three() {
     for seed in 1..=3 {
-        let r = solve(
+        // With every start chain annealing to the end: one chain after
+        // pruning need not visit all three basins.
+        let r = solve_with(
+            &branin,
+            &[(-5.0, 10.0), (0.0, 15.0)],
+            3_000,
+            seed,
+            Improvements::default(),
+            no_prune,
+        );
+        let pruned = solve(
             &branin,
             &[(-5.0, 10.0), (0.0, 15.0)],
             3_000,
             seed,
             Improvements::default(),
         );
+        let f = pruned.best.unwrap().f;
+        assert!(f - BRANIN_MIN < 1e-7, "seed {seed}, pruned: f = {f}");
         let best = r.best.unwrap();
         assert!(best.f - BRANIN_MIN < 1e-7, "seed {seed}: f = {}", best.f);
         let (_, distance) = nearest_branin_minimum(&best.x);
@@ -167,12 +198,10 @@ fn without_local_search_there_is_no_polish_and_the_result_is_coarser() {
     assert!(!without.config.improvements.local_search);
     assert_eq!(without.polish_stop, StopReason::Skipped);
     assert!(without.polish.is_empty() && without.early_polish.is_empty());
-    assert!(
-        without
-            .history
-            .iter()
-            .all(|h| h.phase != Phase::Polish && h.phase != Phase::EarlyPolish)
-    );
+    assert!(without.history.iter().all(|h| h.phase != Phase::Polish
+        && h.phase != Phase::EarlyPolish
+        && h.phase != Phase::AnnealPolish));
+    assert!(without.anneal_polish.is_empty());
     assert!(!with.early_polish.is_empty());
     assert!(without.counts.evaluations <= 3_000);
     let (fw, fo) = (with.best.unwrap().f, without.best.unwrap().f);
@@ -238,12 +267,14 @@ fn without_memory_repeats_are_charged_and_there_is_no_elite() {
 
 #[test]
 fn without_adaptive_cooling_the_schedule_is_plain_geometric() {
-    let r = solve(
+    // With all 9 chains to the end (a stage is 10 rounds of every chain).
+    let r = solve_with(
         &rastrigin,
         &[(-5.12, 5.12); 2],
         3_000,
         1,
         off(|i| i.adaptive = false),
+        no_prune,
     );
     assert!(!r.config.improvements.adaptive);
     let mut t = 1000.0;
@@ -254,12 +285,13 @@ fn without_adaptive_cooling_the_schedule_is_plain_geometric() {
     assert!(r.stages > 0);
     // With the paper's T0 = 1000 and 0.98 per stage the chains are still
     // hot when the budget ends; adaptive cooling brings them down.
-    let adaptive = solve(
+    let adaptive = solve_with(
         &rastrigin,
         &[(-5.12, 5.12); 2],
         3_000,
         1,
         Improvements::default(),
+        no_prune,
     );
     assert!(r.final_temperature > 500.0, "{}", r.final_temperature);
     assert!(
@@ -462,6 +494,9 @@ fn the_stop_rule_ends_a_converged_run_early_without_losing_anything() {
         budget: 5_000,
         ..AnnealConfig::default()
     };
+    // All 81 chains to the end: one chain after pruning reaches the
+    // minimum temperature before the rule would fire.
+    no_prune(&mut config);
     let stopped = minimize(&off_centre, &space, &config, 2).unwrap();
     config.stop.enabled = false;
     let full = minimize(&off_centre, &space, &config, 2).unwrap();
@@ -533,4 +568,46 @@ fn compass_searches_that_meet_stop_and_say_where() {
         r.polish
     );
     assert!(r.polish[0].merged_into.is_none() && r.polish[0].converged);
+}
+
+#[test]
+fn pruning_leaves_one_chain_after_one_round_and_can_be_switched_off() {
+    let bounds = [(-5.12, 5.12); 4];
+    let pruned = solve(&rastrigin, &bounds, 3_000, 1, Improvements::default());
+    assert_eq!(pruned.chains.len(), 81);
+    // The start point and one round each; the best chain goes on.
+    let going_on: Vec<_> = pruned.chains.iter().filter(|c| c.proposals > 1).collect();
+    assert_eq!(going_on.len(), 1);
+    assert!(pruned.chains.iter().all(|c| c.proposals >= 1));
+    let all = solve_with(
+        &rastrigin,
+        &bounds,
+        3_000,
+        1,
+        Improvements::default(),
+        no_prune,
+    );
+    assert!(all.chains.iter().filter(|c| c.proposals > 1).count() == 81);
+}
+
+#[test]
+fn compass_searches_during_annealing_find_the_4d_rastrigin_minimum_in_3000() {
+    let bounds = [(-5.12, 5.12); 4];
+    for seed in 1..=3 {
+        let r = solve(&rastrigin, &bounds, 3_000, seed, Improvements::default());
+        assert!(!r.anneal_polish.is_empty());
+        assert!(r.history.iter().any(|h| h.phase == Phase::AnnealPolish));
+        let f = r.best.unwrap().f;
+        assert!(f < 1e-3, "seed {seed}: f = {f}");
+    }
+    let off = solve_with(
+        &rastrigin,
+        &bounds,
+        3_000,
+        1,
+        Improvements::default(),
+        |c| c.polish.in_anneal = false,
+    );
+    assert!(off.anneal_polish.is_empty());
+    assert!(off.history.iter().all(|h| h.phase != Phase::AnnealPolish));
 }

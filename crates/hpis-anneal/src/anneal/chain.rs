@@ -18,6 +18,8 @@ pub(crate) struct Chain {
     accepted: usize,
     /// Whether the start point has been evaluated.
     pub(crate) started: bool,
+    /// Stopped by pruning.
+    pub(crate) pruned: bool,
 }
 
 impl Chain {
@@ -34,6 +36,7 @@ impl Chain {
             proposals: 0,
             accepted: 0,
             started: false,
+            pruned: false,
         }
     }
 
@@ -94,6 +97,28 @@ impl Chain {
             }
         }
         accept
+    }
+
+    /// Move to `x` (value `f`), where a local search from the chain's
+    /// point ended; draws no random number.
+    pub(crate) fn relocate(&mut self, x: Vec<f64>, f: f64) {
+        if f < self.best_f {
+            self.best_f = f;
+            self.best_x = x.clone();
+        }
+        self.x = x;
+        self.f = f;
+    }
+
+    /// The lowest value the chain has held.
+    pub(crate) fn best_f(&self) -> f64 {
+        self.best_f
+    }
+
+    /// Go on from the best point the chain has held.
+    pub(crate) fn return_to_best(&mut self) {
+        self.x = self.best_x.clone();
+        self.f = self.best_f;
     }
 
     pub(crate) fn summary(&self) -> ChainSummary {

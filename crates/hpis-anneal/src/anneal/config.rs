@@ -74,6 +74,7 @@ impl Default for StartGrid {
 
 /// The local search after annealing (improvement 3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct PolishConfig {
     /// Share of the budget kept for the local search.
     pub budget_fraction: f64,
@@ -95,6 +96,23 @@ pub struct PolishConfig {
     /// They stop below this step; the final local search refines on from
     /// there.
     pub early_min_step: f64,
+    /// Compass searches during annealing (memetic, as dual annealing's
+    /// local search): after each round that lowered the best value, a
+    /// search from the new best point, at most `anneal_evaluations`
+    /// evaluations long; the chain that found the point moves to where the
+    /// search ended, so chains compare basins by their depth rather than
+    /// their ripple. Off: annealing as the paper has it.
+    pub in_anneal: bool,
+    /// First step of those searches (fraction of each range).
+    pub anneal_step: f64,
+    /// They stop below this step.
+    pub anneal_min_step: f64,
+    /// Evaluations one such search may use.
+    pub anneal_evaluations: usize,
+    /// Also every this many annealing evaluations without such a search, one
+    /// from the current point of the best chain (0: only from new best
+    /// points).
+    pub anneal_period: usize,
 }
 
 impl Default for PolishConfig {
@@ -107,6 +125,11 @@ impl Default for PolishConfig {
             early_points: 1,
             early_step: 0.25,
             early_min_step: 1e-3,
+            in_anneal: true,
+            anneal_step: 0.02,
+            anneal_min_step: 1e-5,
+            anneal_evaluations: 200,
+            anneal_period: 0,
         }
     }
 }
@@ -142,6 +165,32 @@ impl StopRule {
     pub fn stalled(&self, budget: usize, done: usize, last_gain: usize) -> bool {
         let wait = ((self.patience * budget as f64).ceil() as usize).max(last_gain);
         self.enabled && done - last_gain >= wait
+    }
+}
+
+/// Pruning the start chains (part of improvement 2): after `rounds`
+/// annealing rounds of every chain, only the `keep` chains with the lowest
+/// best values go on (each from its best point), so the rest of the
+/// schedule is not spread over every start point (the cut waits while
+/// every chain's value is infinite). The cut does not depend
+/// on the budget, so a shorter run is still a prefix of a longer one there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PruneConfig {
+    /// Off: every chain anneals to the end.
+    pub enabled: bool,
+    pub keep: usize,
+    /// Annealing rounds before the cut.
+    pub rounds: usize,
+}
+
+impl Default for PruneConfig {
+    fn default() -> PruneConfig {
+        PruneConfig {
+            enabled: true,
+            keep: 1,
+            rounds: 1,
+        }
     }
 }
 
@@ -193,6 +242,8 @@ pub struct AnnealConfig {
     pub polish: PolishConfig,
     pub elite: EliteConfig,
     pub stop: StopRule,
+    #[serde(default)]
+    pub prune: PruneConfig,
     pub improvements: Improvements,
 }
 
@@ -213,6 +264,7 @@ impl Default for AnnealConfig {
             polish: PolishConfig::default(),
             elite: EliteConfig::default(),
             stop: StopRule::default(),
+            prune: PruneConfig::default(),
             improvements: Improvements::default(),
         }
     }
@@ -303,6 +355,21 @@ impl AnnealConfig {
                 )
             },
         )?;
+        check(p.anneal_step > 0.0 && p.anneal_step <= 1.0, || {
+            format!(
+                "the annealing local-search step must be in (0, 1], got {}",
+                p.anneal_step
+            )
+        })?;
+        check(
+            p.anneal_min_step > 0.0 && p.anneal_min_step <= p.anneal_step,
+            || {
+                format!(
+                    "the annealing local-search minimum step must be in (0, {}], got {}",
+                    p.anneal_step, p.anneal_min_step
+                )
+            },
+        )?;
         let st = &self.stop;
         check(st.patience > 0.0 && st.patience <= 1.0, || {
             format!(
@@ -316,6 +383,8 @@ impl AnnealConfig {
                 st.tolerance
             )
         })?;
+        let pr = &self.prune;
+        check(pr.keep >= 1, || "pruning must keep at least 1 chain".into())?;
         check(self.elite.size >= 1, || {
             "the elite archive must hold at least 1 point".into()
         })?;

@@ -241,6 +241,11 @@ pub fn anneal(
     let (mut stages, mut rounds_in_stage) = (0usize, 0usize);
     let (mut stage_proposed, mut stage_accepted) = (0usize, 0usize);
     let mut uphill: Vec<f64> = Vec::new();
+    let memetic = config.improvements.local_search && config.polish.in_anneal;
+    let mut anneal_polish: Vec<Compass> = Vec::new();
+    let mut last_memetic = search.ledger.counts.evaluations;
+    let mut rounds = 0usize;
+    let mut pruned = !(config.prune.enabled && chains.len() > config.prune.keep);
     let anneal_stop = loop {
         if stop.load(Ordering::SeqCst) {
             return Err(interrupted(&search));
@@ -248,7 +253,16 @@ pub fn anneal(
         if temperature < config.min_temperature {
             break StopReason::MinTemperature;
         }
-        let active: Vec<usize> = (0..chains.len()).filter(|&c| chains[c].started).collect();
+        // No ranking while every chain has failed: the cut waits for a
+        // finite value.
+        if !pruned && rounds >= config.prune.rounds && chains.iter().any(|c| c.best_f().is_finite())
+        {
+            prune(&mut chains, config.prune.keep);
+            pruned = true;
+        }
+        let active: Vec<usize> = (0..chains.len())
+            .filter(|&c| chains[c].started && !chains[c].pruned)
+            .collect();
         if active.is_empty() || search.ledger.counts.evaluations >= anneal_limit {
             break StopReason::Budget;
         }
@@ -262,6 +276,7 @@ pub fn anneal(
             .collect();
         let answers = search.lookup(&points, anneal_limit)?;
         let cut = answers.len() < active.len();
+        let gain_before = search.last_gain;
         for (k, looked) in answers.iter().enumerate() {
             let chain = &mut chains[active[k]];
             let rise = looked.evaluation.f - chain.f;
@@ -285,6 +300,38 @@ pub fn anneal(
         if cut {
             break StopReason::Budget;
         }
+        if memetic {
+            let since = search.ledger.counts.evaluations - last_memetic;
+            let period = config.polish.anneal_period;
+            let from = if search.last_gain != gain_before {
+                // The new best point, and the chain whose proposal it was.
+                search.best.as_ref().and_then(|b| {
+                    let k = points[..answers.len()].iter().position(|x| *x == b.x)?;
+                    Some((active[k], b.x.clone(), b.f))
+                })
+            } else if period > 0 && since >= period {
+                // The active chain with the lowest current value, unless it
+                // sits where a search ended.
+                active
+                    .iter()
+                    .filter(|&&c| chains[c].f.is_finite())
+                    .min_by(|&&a, &&b| chains[a].f.total_cmp(&chains[b].f).then(a.cmp(&b)))
+                    .filter(|&&c| !anneal_polish.iter().any(|s: &Compass| s.x == chains[c].x))
+                    .map(|&c| (c, chains[c].x.clone(), chains[c].f))
+            } else {
+                None
+            };
+            if let Some((c, x, f)) = from {
+                let done =
+                    anneal_compass(&mut search, x, f, stop, anneal_limit, anneal_polish.len())?;
+                chains[c].relocate(done.x.clone(), done.f);
+                anneal_polish.push(done);
+                last_memetic = search.ledger.counts.evaluations;
+            } else if period > 0 && since >= period {
+                last_memetic = search.ledger.counts.evaluations;
+            }
+        }
+        rounds += 1;
         rounds_in_stage += 1;
         if rounds_in_stage == config.chain_length {
             let done = search.ledger.counts.evaluations;
@@ -328,6 +375,7 @@ pub fn anneal(
         chains: chains.iter().map(Chain::summary).collect(),
         polish: polish.iter().map(Compass::summary).collect(),
         early_polish: early.iter().map(Compass::summary).collect(),
+        anneal_polish: anneal_polish.iter().map(Compass::summary).collect(),
         stop: run_stop,
         last_gain,
         anneal_end,
@@ -371,6 +419,55 @@ fn early_polish(
         Phase::EarlyPolish,
     )?;
     Ok(searches)
+}
+
+/// Keep the `keep` started chains with the lowest best values (ties: the
+/// lower index), each going on from its best point; stop the others.
+fn prune(chains: &mut [Chain], keep: usize) {
+    let mut order: Vec<usize> = (0..chains.len()).filter(|&c| chains[c].started).collect();
+    order.sort_by(|&a, &b| {
+        chains[a]
+            .best_f()
+            .total_cmp(&chains[b].best_f())
+            .then(a.cmp(&b))
+    });
+    for (rank, &c) in order.iter().enumerate() {
+        if rank < keep {
+            chains[c].return_to_best();
+        } else {
+            chains[c].pruned = true;
+        }
+    }
+}
+
+/// Improvement 3 inside annealing: a compass search from `x` (value `f`)
+/// for at most `polish.anneal_evaluations` evaluations (and within
+/// `limit`), run after a round that lowered the best value (from the new
+/// best point) or every `polish.anneal_period` evaluations (from the best
+/// current chain point); the chain moves to where it ends.
+fn anneal_compass(
+    search: &mut Search<'_, '_>,
+    x: Vec<f64>,
+    f: f64,
+    stop: &AtomicBool,
+    limit: usize,
+    index: usize,
+) -> Result<Compass, AnnealError> {
+    let p = &search.config.polish;
+    let cap = (search.ledger.counts.evaluations + p.anneal_evaluations).min(limit);
+    let mut one = [Compass::new(x, f, p.anneal_step)];
+    let min_step = p.anneal_min_step;
+    run_compass(
+        search,
+        &mut one,
+        index,
+        stop,
+        cap,
+        min_step,
+        Phase::AnnealPolish,
+    )?;
+    let [done] = one;
+    Ok(done)
 }
 
 /// The final local-search phase: compass searches from the best elite

@@ -93,8 +93,8 @@ mod space;
 pub mod starts;
 
 pub use config::{
-    AnnealConfig, ConfigError, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid,
-    StopRule,
+    AnnealConfig, ConfigError, EliteConfig, Improvements, Neighbourhood, PolishConfig, PruneConfig,
+    StartGrid, StopRule,
 };
 pub use engine::{AnnealError, Progress, RunControl, anneal, minimize};
 pub use evaluation::{Evaluation, Key, key_of};

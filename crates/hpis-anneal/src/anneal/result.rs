@@ -14,6 +14,8 @@ pub enum Phase {
     /// The compass searches from the best start points.
     EarlyPolish,
     Anneal,
+    /// A compass search from a new best point found by annealing.
+    AnnealPolish,
     Polish,
 }
 
@@ -23,6 +25,7 @@ impl Phase {
             Phase::Start => "start",
             Phase::EarlyPolish => "early_polish",
             Phase::Anneal => "anneal",
+            Phase::AnnealPolish => "anneal_polish",
             Phase::Polish => "polish",
         }
     }
@@ -158,6 +161,8 @@ pub struct AnnealResult {
     pub polish: Vec<PolishSummary>,
     /// The early compass searches from the best start points.
     pub early_polish: Vec<PolishSummary>,
+    /// The compass searches run during annealing from new best points.
+    pub anneal_polish: Vec<PolishSummary>,
     /// Why the whole run ended: `Budget` (the hard cap) or `Converged`
     /// (the final local search converged before it; with the stop rule on,
     /// after annealing stalled or ran out of its share).

@@ -138,6 +138,7 @@ pub fn result_json(plan: &ObjectivePlan, baseline: Option<&[f64]>, r: &AnnealRes
         })
     };
     let early_polish: Vec<Value> = r.early_polish.iter().map(compass).collect();
+    let anneal_polish: Vec<Value> = r.anneal_polish.iter().map(compass).collect();
     let polish: Vec<Value> = r.polish.iter().map(compass).collect();
     let elite: Vec<Value> = r
         .elite
@@ -173,6 +174,7 @@ pub fn result_json(plan: &ObjectivePlan, baseline: Option<&[f64]>, r: &AnnealRes
         },
         "chains": chains,
         "early_polish": early_polish,
+        "anneal_polish": anneal_polish,
         "polish": polish,
         "elite": elite,
     })

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use hpis_anneal::anneal::{
-    AnnealConfig, EliteConfig, Improvements, Neighbourhood, PolishConfig, StartGrid, StopRule,
+    AnnealConfig, EliteConfig, Improvements, Neighbourhood, PolishConfig, PruneConfig, StartGrid,
+    StopRule,
 };
 use hpis_anneal::commands::{OptimizeRequest, SimulateRequest, StudyError};
 use hpis_anneal::objective::{ObjectiveRequest, SimTimes};
@@ -148,6 +149,33 @@ pub struct OptimizeArgs {
     /// The early local search stops below this step (fraction of each range).
     #[arg(long, default_value_t = PolishConfig::default().early_min_step)]
     pub early_min_step: f64,
+    /// No compass search during annealing (by default one runs from each new best point
+    /// annealing finds, and the chain that found it moves to where it ends).
+    #[arg(long)]
+    pub no_anneal_polish: bool,
+    /// First step of the compass searches during annealing (fraction of each range).
+    #[arg(long, default_value_t = PolishConfig::default().anneal_step)]
+    pub anneal_polish_step: f64,
+    /// They stop below this step (fraction of each range).
+    #[arg(long, default_value_t = PolishConfig::default().anneal_min_step)]
+    pub anneal_polish_min_step: f64,
+    /// Evaluations one compass search during annealing may use.
+    #[arg(long, default_value_t = PolishConfig::default().anneal_evaluations)]
+    pub anneal_polish_evaluations: usize,
+    /// Also every this many annealing evaluations, a compass search from the best chain's
+    /// current point (0: only from new best points).
+    #[arg(long, default_value_t = PolishConfig::default().anneal_period)]
+    pub anneal_polish_period: usize,
+    /// No pruning of the start chains (by default only the best --prune-keep go on after
+    /// --prune-rounds annealing rounds).
+    #[arg(long)]
+    pub no_prune: bool,
+    /// Chains kept by pruning.
+    #[arg(long, default_value_t = PruneConfig::default().keep)]
+    pub prune_keep: usize,
+    /// Annealing rounds of every chain before pruning.
+    #[arg(long, default_value_t = PruneConfig::default().rounds)]
+    pub prune_rounds: usize,
     /// Stop rule: annealing stops after max(PATIENCE * budget, G) evaluations without a gain,
     /// G the evaluation of the last gain; the final local search then runs to convergence.
     #[arg(long, default_value_t = StopRule::default().patience)]
@@ -258,11 +286,21 @@ impl OptimizeArgs {
                 early_points: self.early_points,
                 early_step: self.early_step,
                 early_min_step: self.early_min_step,
+                in_anneal: !self.no_anneal_polish,
+                anneal_step: self.anneal_polish_step,
+                anneal_min_step: self.anneal_polish_min_step,
+                anneal_evaluations: self.anneal_polish_evaluations,
+                anneal_period: self.anneal_polish_period,
             },
             stop: StopRule {
                 enabled: !self.no_auto_stop,
                 patience: self.patience,
                 tolerance: self.gain_tolerance,
+            },
+            prune: PruneConfig {
+                enabled: !self.no_prune,
+                keep: self.prune_keep,
+                rounds: self.prune_rounds,
             },
             elite: EliteConfig {
                 size: self.elite,
