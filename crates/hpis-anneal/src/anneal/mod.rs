@@ -29,6 +29,20 @@
 //!    is there (every optimum of the HPIS study is), and a good answer
 //!    comes within the first hundred evaluations, not only at the end of
 //!    the budget. Either search may use the whole budget.
+//!
+//!    **Pruning** ([`PruneConfig`], on by default): after
+//!    `prune.rounds` (default 1) rounds of every chain, only the
+//!    `prune.keep` (default 1) chains with the lowest best values go on,
+//!    each from its best point (not while every chain has failed).
+//!
+//!    **Local search during annealing** (`polish.in_anneal`, on by
+//!    default): after a round that lowered the best value by more than the
+//!    stop rule's tolerance, a compass search from the new best point
+//!    (step 0.02 down to 1e-5, at most `polish.anneal_evaluations` = 200
+//!    evaluations); the chain that proposed the point moves to where the
+//!    search ended, so chains compare basins by depth (dual annealing's
+//!    idea). Optionally also every `polish.anneal_period` evaluations from
+//!    the best chain's current point.
 //! 5. **Temperature stages**: the chains share one temperature; after
 //!    `chain_length` (default 10) rounds it is updated (`adaptive`): plain
 //!    `T <- 0.98 T`, or adaptively from the stage's acceptance rate, which
