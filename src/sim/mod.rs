@@ -402,7 +402,7 @@ impl Simulation {
     /// repeated runs on one road generate it once. It changes no result.
     pub fn share_road(&mut self, t_end: f64) {
         if let Road::Internal(road) = &mut self.road {
-            road.share(t_end, self.params.dt);
+            road.share(t_end);
         }
     }
 

@@ -31,13 +31,11 @@ pub struct Key {
 }
 
 /// The first `z.len()` samples of a sequence (a whole number of blocks) and the generator's
-/// state after each block, and, once a road needs them, the samples' block prefix sums
-/// (`sums`; five values per sample more).
+/// state after each block.
 #[derive(Debug, PartialEq)]
 pub struct Sequence {
     pub z: Vec<f64>,
     pub after: Vec<PolarNormal>,
-    pub sums: std::sync::OnceLock<Vec<super::sums::BlockSums>>,
 }
 
 struct Entry {

@@ -115,14 +115,13 @@ impl InternalRoad {
                     (last as i64 as f64 - pf0) * inv_rate,
                 );
                 out.add_piece(0.0, ta, za, ja);
-                if last - first >= FEW_PIECES && front.has_sums() && rear.has_sums() {
+                if last - first >= FEW_PIECES {
                     let same = self.track == RearTrack::Same;
                     let sums = KnotSums::of(first, last, (front, rear), lag, same, cross);
                     sums.add_to(&mut out, inv_rate, ta, tb, ja, jb);
                 } else {
                     // A few pieces (the default road): Simpson on each is cheaper than the
-                    // sums' set-up. (A road without prefix sums never has many: see
-                    // `InternalRoad::share`.)
+                    // sums' set-up.
                     let (mut t, mut z) = (ta, ja);
                     for j in first + 1..=last {
                         let tj = (j as i64 as f64 - pf0) * inv_rate;

@@ -52,9 +52,8 @@ impl InternalRoad {
 
     /// Reads the road up to time `t_end` from the process's shared sequences
     /// ([`Profile::share`]): a run on a road some earlier run has generated does not generate
-    /// it again. Results are the same either way. Steps up to `max_step` long that can span
-    /// many knots (`integrals`' `FEW_PIECES`) read the sequences' block prefix sums too.
-    pub fn share(&mut self, t_end: f64, max_step: f64) {
+    /// it again. Results are the same either way.
+    pub fn share(&mut self, t_end: f64) {
         let n = self.p0 + self.rate * (t_end - self.t_start) + 3.0;
         if !(n.is_finite() && n > 0.0 && n <= cache::MAX_SAMPLES as f64) {
             return;
@@ -62,12 +61,6 @@ impl InternalRoad {
         self.front.share(n as u64);
         if let Some(r) = self.rear.as_mut() {
             r.share(n as u64);
-        }
-        if self.rate * max_step > super::integrals::FEW_PIECES as f64 - 1.0 {
-            self.front.share_sums();
-            if let Some(r) = self.rear.as_mut() {
-                r.share_sums();
-            }
         }
     }
 

@@ -24,7 +24,9 @@ pub struct Profile {
     /// Samples generated so far (a whole number of blocks); the next one has this index.
     pub(super) generated: u64,
     pub(super) ring: Vec<f64>,
-    /// The ring's block prefix sums ([`sums`]), kept with it; derived, so not serialized.
+    /// The block prefix sums ([`sums`]) of the samples in the ring's window, kept as each
+    /// block comes in (generated, or read from the shared sequence): small and read where the
+    /// wheels are, so a fine road's steps find them in cache. Derived, so not serialized.
     ring_sums: Vec<BlockSums>,
     /// When set, samples are read from here and `ring` and `normal` are stale.
     pub(super) shared: Option<Arc<Sequence>>,
@@ -34,10 +36,10 @@ pub struct Profile {
 #[derive(Clone, Copy)]
 pub(super) struct Window<'a> {
     pub(super) z: &'a [f64],
-    /// The block prefix sums of `z`, alike indexed; empty when not made (a shared sequence
-    /// whose steps never span many knots).
-    pub(super) s: &'a [BlockSums],
     pub(super) mask: u64,
+    /// The block prefix sums of the samples in the ring's window, indexed as the ring.
+    pub(super) s: &'a [BlockSums],
+    pub(super) smask: u64,
 }
 
 impl Window<'_> {
@@ -46,14 +48,10 @@ impl Window<'_> {
         self.z[(i & self.mask) as usize]
     }
 
-    pub(super) fn has_sums(&self) -> bool {
-        !self.s.is_empty()
-    }
-
-    /// [`sums::over_run`] over samples `j..j + n` (`n >= 1`; needs [`has_sums`](Self::has_sums)).
+    /// [`sums::over_run`] over samples `j..j + n` (`n >= 1`, within the ring's window).
     #[inline(always)]
     pub(super) fn run_sums(&self, j: u64, n: u64) -> [f64; 5] {
-        sums::over_run(j, n, |t| self.get(t), |t| self.s[(t & self.mask) as usize])
+        sums::over_run(j, n, |t| self.get(t), |t| self.s[(t & self.smask) as usize])
     }
 }
 
@@ -189,13 +187,15 @@ impl Profile {
         match &self.shared {
             Some(seq) => Window {
                 z: &seq.z,
-                s: seq.sums.get().map_or(&[], Vec::as_slice),
                 mask: u64::MAX,
+                s: &self.ring_sums,
+                smask: self.ring_sums.len() as u64 - 1,
             },
             None => Window {
                 z: &self.ring,
-                s: &self.ring_sums,
                 mask: self.ring.len() as u64 - 1,
+                s: &self.ring_sums,
+                smask: self.ring_sums.len() as u64 - 1,
             },
         }
     }
@@ -227,27 +227,11 @@ impl Profile {
                 generate_block(&mut normal, prev, self.coefficients(), |_, v| z.push(v));
                 after.push(normal.clone());
             }
-            let seq = Arc::new(Sequence {
-                z,
-                after,
-                sums: Default::default(),
-            });
+            let seq = Arc::new(Sequence { z, after });
             cache::put(key, seq.clone());
             seq
         });
         self.shared = Some(seq);
-    }
-
-    /// Makes the shared sequence's block prefix sums, once per process and sequence: for roads
-    /// whose steps span many knots (the ring always keeps its own).
-    pub fn share_sums(&mut self) {
-        if let Some(seq) = &self.shared {
-            seq.sums.get_or_init(|| {
-                let mut s = vec![[0.0; 5]; seq.z.len()];
-                sums::fill_all(&seq.z, &mut s);
-                s
-            });
-        }
     }
 
     /// How many samples the shared sequence holds (0 when not shared).
@@ -295,6 +279,15 @@ impl Profile {
         let end = block_end(index);
         if let Some(seq) = &self.shared {
             if end <= seq.z.len() as u64 {
+                // The new blocks' prefix sums into the ring, from the shared samples.
+                let mask = self.ring_sums.len() as u64 - 1;
+                for b in (self.generated..end).step_by(BLOCK as usize) {
+                    let at = (b & mask) as usize..((b & mask) + BLOCK) as usize;
+                    sums::fill_all(
+                        &seq.z[b as usize..(b + BLOCK) as usize],
+                        &mut self.ring_sums[at],
+                    );
+                }
                 self.generated = end;
                 return;
             }
