@@ -1,6 +1,7 @@
 //! Prefix sums of a profile within each short block of samples, from which the sums over any
 //! run of `n` knots come in O(1 + n/SUB): what a step's road integrals need, whatever the
-//! road's resolution (docs/MODEL.md §6).
+//! road's resolution (docs/MODEL.md §9.3). A profile's ring keeps them beside its samples,
+//! filled once per sample as each block comes in.
 //!
 //! Blocked rather than global: a prefix over 10⁶ samples of `j² z_j` reaches ~10¹⁶ σ, and the
 //! difference of two such values would keep few digits of a 40-knot sum. Within a block of
@@ -19,18 +20,24 @@ pub type BlockSums = [f64; 5];
 /// Fills `out` with the prefix sums of the block `z` (same lengths, at most [`SUB`]).
 #[inline]
 pub fn fill_block(z: &[f64], out: &mut [BlockSums]) {
-    let mut acc = [0.0; 5];
-    let mut prev = None;
-    for (u, (&zu, o)) in z.iter().zip(out.iter_mut()).enumerate() {
-        let w = u as f64;
+    let n = z.len().min(out.len());
+    let (z, out) = (&z[..n], &mut out[..n]);
+    let Some(&z0) = z.first() else {
+        return;
+    };
+    // Index 0 by itself (its weights are 0 and it has no pair), then one pass with the weight
+    // counted in f64 (exact: below 2^53) and the previous sample carried.
+    let mut acc = [z0, 0.0, 0.0, z0 * z0, 0.0];
+    out[0] = acc;
+    let (mut w, mut prev) = (0.0, z0);
+    for (&zu, o) in z[1..].iter().zip(&mut out[1..]) {
+        w += 1.0;
         acc[0] += zu;
         acc[1] += w * zu;
         acc[2] += w * w * zu;
         acc[3] += zu * zu;
-        if let Some(p) = prev {
-            acc[4] += p * zu;
-        }
-        prev = Some(zu);
+        acc[4] += prev * zu;
+        prev = zu;
         *o = acc;
     }
 }
