@@ -224,8 +224,14 @@ fn fmu_init(
     inst.exit_initialization_mode()
 }
 
-/// Steps from 0 to `t_end` by `comm` (the last step shorter if needed), as a master does.
-fn fmu_steps(inst: &Instance, comm: f64, t_end: f64) -> Result<u64, fmi2_import::Error> {
+/// Steps from 0 to `t_end` by `comm` (the last step shorter if needed), as a master does,
+/// calling `before(t)` before the step from `t` (to set inputs).
+fn fmu_steps(
+    inst: &Instance,
+    comm: f64,
+    t_end: f64,
+    mut before: impl FnMut(f64) -> Result<(), fmi2_import::Error>,
+) -> Result<u64, fmi2_import::Error> {
     let n = (t_end / comm - 1e-9).ceil().max(0.0) as u64;
     let mut t = 0.0;
     for k in 0..n {
@@ -234,6 +240,7 @@ fn fmu_steps(inst: &Instance, comm: f64, t_end: f64) -> Result<u64, fmi2_import:
         } else {
             (k + 1) as f64 * comm
         };
+        before(t)?;
         inst.do_step(t, next - t)?;
         t = next;
     }
@@ -259,7 +266,7 @@ fn fmu_once(
     let c0 = process_cpu();
     let inst = fmu.instantiate("bench", false).map_err(err)?;
     fmu_init(&inst, refs, &p, mode, t_end).map_err(err)?;
-    fmu_steps(&inst, comm, t_end).map_err(err)?;
+    fmu_steps(&inst, comm, t_end, |_| Ok(())).map_err(err)?;
     let mut rms = [0.0; 6];
     inst.get_real_into(&refs.rms, &mut rms).map_err(err)?;
     inst.terminate().map_err(err)?;
@@ -306,21 +313,12 @@ fn fmu_external_once(
     let (z0, _) = external_road(0.0);
     inst.set_real(&refs.zr, &z0).map_err(err)?;
     fmu_init(&inst, refs, &p, RoadMode::Own, t_end).map_err(err)?;
-    let n = (t_end / comm - 1e-9).ceil().max(0.0) as u64;
-    let mut t = 0.0;
-    for k in 0..n {
-        let next = if k + 1 == n {
-            t_end
-        } else {
-            (k + 1) as f64 * comm
-        };
+    fmu_steps(&inst, comm, t_end, |t| {
         let (z, dz) = external_road(t);
-        inst.set_real(&refs.zr, &z).map_err(err)?;
+        inst.set_real(&refs.zr, &z)?;
         inst.set_real_input_derivatives(&refs.zr, &[1, 1], &dz)
-            .map_err(err)?;
-        inst.do_step(t, next - t).map_err(err)?;
-        t = next;
-    }
+    })
+    .map_err(err)?;
     let mut rms = [0.0; 6];
     inst.get_real_into(&refs.rms, &mut rms).map_err(err)?;
     inst.terminate().map_err(err)?;
