@@ -485,11 +485,8 @@ impl Simulation {
         let t_settle = self.t_start + self.params.t_settle;
         let eps = 1e-12 * (1.0 + t_end.abs());
         if self.t_out.is_some() {
+            // `advance` has served a `t_end` inside the step ahead: this one reaches its end.
             let grid_next = self.t_start + (self.k + 1) as f64 * dt;
-            if t_end < grid_next - eps {
-                self.t_out = Some(t_end);
-                return Ok(());
-            }
             if self.ahead.is_none() {
                 self.ahead = Some(self.compute_ahead::<L>()?);
             }

@@ -9,8 +9,8 @@
 //! step size.
 //!
 //! One file per job: `rng` (the random numbers), `profile` (one generated profile), `cache`
-//! (the sequences shared by every simulation in the process), `sums` (their block prefix
-//! sums), `internal` (the profile under
+//! (the sequences shared by every simulation in the process), `sums` (block prefix
+//! sums of a profile's samples), `internal` (the profile under
 //! both wheels), `external` (the road given through the inputs), `integrals` (the road's exact
 //! integrals over a step). This module is the face the solver sees: [`Road`] and its
 //! [`step`](Road::step).
